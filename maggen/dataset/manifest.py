@@ -22,7 +22,8 @@ CONFIG_NAME = "config.yaml"
 class Manifest:
     """In-memory manifest.
 
-    shards: ``{relative path: {"split", "sha256", "bytes", "sequences": [ids]}}``.
+    shards: ``{relative path: {"split", "checksum", "bytes", "sequences": [ids]}}`` (schema 2.0
+      manifests name the shard's checksum ``"sha256"``).
     sequences: ``{id: {"shard", "split", "frames", "motion_id", "motion_source", "motion_sha256",
     "preset", "scene_variant", "scene_seed", "variants", "checksum"}}``.
     failures: ``[{"source", "reason"}]`` of the last run.

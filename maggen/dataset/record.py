@@ -15,7 +15,7 @@ from ..constants import N_IMUS, N_JOINTS
 from ..errors import InputError
 
 #: Version of the on-disk layout described in docs/format.md. Bump on any incompatible change.
-SCHEMA_VERSION = "2.0"
+SCHEMA_VERSION = "2.1"
 
 #: Per-sequence keys shared by every variant: name -> (trailing shape, dtype, unit, frame/meaning).
 #: ``T`` (the leading axis) is the number of frames.

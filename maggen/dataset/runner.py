@@ -306,7 +306,7 @@ class _Packer:
         path = self.out / rel
         path.parent.mkdir(parents=True, exist_ok=True)
         parts = [part_path(self.out, j) for j in jobs]
-        ids, sha = seal_shard(parts, path, split, with_sha256=True)  # hashed during the fsync
+        ids, checksum = seal_shard(parts, path, split, with_checksum=True)  # hashed during the fsync
         entries = {}
         missing = [sid for sid in ids if sid not in self.entries]
         if missing:  # parts of an earlier run (resumed): their entries come from the file
@@ -315,7 +315,7 @@ class _Packer:
                     self.entries[sid] = manifest_entry(sequence_attrs(f["sequences"][sid]))
         for sid in ids:
             entries[sid] = {"shard": rel, **self.entries.pop(sid)}
-        self.manifest.shards[rel] = {"split": split, "sha256": sha,
+        self.manifest.shards[rel] = {"split": split, "checksum": checksum,
                                      "bytes": path.stat().st_size, "sequences": ids}
         self.manifest.sequences.update(entries)
         self.manifest.save(self.out)

@@ -126,34 +126,68 @@ def _blocks(record: Mapping[str, np.ndarray], compression: "Compression"
     return [(name, keys) for name, keys in out if keys]
 
 
-def record_checksum(record: Mapping[str, np.ndarray]) -> str:
-    """sha256 over every array of a record (key, dtype, shape and C-order bytes, keys sorted).
+#: Algorithm of the content and shard checksums written now. xxh3-128 hashes at ~29 GB/s on the
+#: reference machine against sha256's 1.1 GB/s (with SHA-NI): the two sha256 passes over every
+#: record and shard were a tenth of the generation time. Integrity, not authentication, is the
+#: job here. Checksum strings carry the algorithm: ``"xxh3-128:<32 hex digits>"``; a bare 64-digit
+#: hex string (schema 2.0) is sha256.
+CHECKSUM_ALGO = "xxh3-128"
+
+
+def _hasher(algo: str):
+    if algo == "xxh3-128":
+        import xxhash
+
+        return xxhash.xxh3_128()
+    if algo == "sha256":
+        return hashlib.sha256()
+    raise InputError(f"checksum algorithm {algo!r}: expected xxh3-128 or sha256", "checksum")
+
+
+def checksum_algo(checksum: str) -> str:
+    """The algorithm of a checksum string (``"sha256"`` for a bare hex digest, schema 2.0)."""
+    return checksum.split(":", 1)[0] if ":" in checksum else "sha256"
+
+
+def _tagged(algo: str, h) -> str:
+    return h.hexdigest() if algo == "sha256" else f"{algo}:{h.hexdigest()}"
+
+
+def record_checksum(record: Mapping[str, np.ndarray], algo: str = CHECKSUM_ALGO) -> str:
+    """Content checksum over every array of a record (key, dtype, shape and C-order bytes, keys
+    sorted), as ``"xxh3-128:<hex>"`` (``algo="sha256"``: the bare hex digest of schema 2.0).
 
     Independent of compression and chunking: equal checksums mean byte-identical arrays.
     """
-    h = hashlib.sha256()
+    h = _hasher(algo)
     for key in sorted(record):
         a = np.ascontiguousarray(record[key])
         h.update(f"{key}|{a.dtype.str}|{a.shape}\n".encode())
         h.update(a.view(np.uint8).reshape(-1) if a.size else b"")
-    return h.hexdigest()
+    return _tagged(algo, h)
 
 
 def file_sha256(path: str | Path) -> str:
-    """sha256 of a file's bytes."""
+    """sha256 of a file's bytes (bare hex digest: the input motion files' provenance hash, which
+    ``sha256sum`` reproduces)."""
+    return file_checksum(path, "sha256")
+
+
+def file_checksum(path: str | Path, algo: str = CHECKSUM_ALGO) -> str:
+    """Checksum of a file's bytes, tagged like :func:`record_checksum`."""
     with open(path, "rb", buffering=0) as f:
-        return _sha256_fileobj(f)
+        return _hash_fileobj(f, algo)
 
 
-def _sha256_fileobj(f, bufsize: int = 1 << 22) -> str:
+def _hash_fileobj(f, algo: str, bufsize: int = 1 << 22) -> str:
     # One reused buffer: no allocation per chunk (a memory map would count the whole file in the
     # process's peak RSS).
-    h = hashlib.sha256()
+    h = _hasher(algo)
     buf = bytearray(bufsize)
     view = memoryview(buf)
     while n := f.readinto(buf):
         h.update(view[:n])
-    return h.hexdigest()
+    return _tagged(algo, h)
 
 
 def _spec(key: str):
@@ -261,11 +295,11 @@ def write_part(path: str | Path, seq_id: str, record: Mapping[str, np.ndarray], 
 
 
 def seal_shard(parts: Iterable[str | Path], shard_path: str | Path, split: str | None,
-               with_sha256: bool = False) -> list[str] | tuple[list[str], str]:
+               with_checksum: bool = False) -> list[str] | tuple[list[str], str]:
     """Pack part files into one shard (chunks copied as they are), atomically; return the ids
-    (and, with ``with_sha256``, the shard file's sha256 as well).
+    (and, with ``with_checksum``, the shard file's checksum, :func:`file_checksum`, as well).
 
-    The shard is fsynced before it is renamed into place. With ``with_sha256`` the file is hashed
+    The shard is fsynced before it is renamed into place. With ``with_checksum`` the file is hashed
     while the fsync runs (in a thread: the fsync only waits for the disk, the hash uses the CPU),
     so the two costs overlap instead of adding up. The parts are left in place: the caller
     removes them once the manifest names the shard.
@@ -283,7 +317,7 @@ def seal_shard(parts: Iterable[str | Path], shard_path: str | Path, split: str |
                         src.copy(src["sequences"][sid], seqs, name=sid)
                         ids.append(sid)
             dst.attrs["n_sequences"] = len(ids)
-        if not with_sha256:
+        if not with_checksum:
             _publish(tmp, shard_path)
             return ids
         import threading
@@ -300,7 +334,7 @@ def seal_shard(parts: Iterable[str | Path], shard_path: str | Path, split: str |
             th = threading.Thread(target=publish, name="maggen-fsync")
             th.start()
             try:
-                digest = _sha256_fileobj(f)
+                digest = _hash_fileobj(f, CHECKSUM_ALGO)
             finally:
                 th.join()
         if failed:

@@ -8,7 +8,7 @@ import h5py
 from ..errors import InputError
 from .manifest import Manifest
 from .record import SCHEMA_VERSION, check_record
-from .shards import FORMAT_NAME, file_sha256, read_sequence, record_checksum, sequence_attrs
+from .shards import FORMAT_NAME, checksum_algo, file_checksum, read_sequence, record_checksum, sequence_attrs
 from .splits import check_disjoint
 
 #: Sequence attributes every shard must carry (docs/format.md).
@@ -62,8 +62,9 @@ def validate_dataset(root: str | Path, check_data: bool = True) -> list[str]:
             continue
         if path.stat().st_size != int(info["bytes"]):
             problems.append(f"{rel}: size {path.stat().st_size} B, manifest says {info['bytes']} B")
-        if file_sha256(path) != info["sha256"]:
-            problems.append(f"{rel}: sha256 differs from the manifest (file changed or corrupt)")
+        listed_sum = info.get("checksum", info.get("sha256", ""))  # "sha256": schema 2.0 manifests
+        if file_checksum(path, checksum_algo(listed_sum)) != listed_sum:
+            problems.append(f"{rel}: checksum differs from the manifest (file changed or corrupt)")
         try:
             f = h5py.File(path, "r")
         except OSError as e:
@@ -115,7 +116,8 @@ def _check_sequence(g: h5py.Group, entry: dict, where: str) -> list[str]:
         problems.append(f"{where}: {T} frames, attribute says {a.get('frames')}, manifest {entry['frames']}")
     if a.get("split") != entry["split"]:
         problems.append(f"{where}: split attribute {a.get('split')!r}, manifest {entry['split']!r}")
-    cs = record_checksum(rec)
-    if cs != a.get("checksum") or cs != entry["checksum"]:
+    listed = str(entry["checksum"])
+    cs = record_checksum(rec, checksum_algo(listed))
+    if cs != a.get("checksum") or cs != listed:
         problems.append(f"{where}: content checksum mismatch (data changed or corrupt)")
     return problems

@@ -236,7 +236,7 @@ def test_validate_finds_corruption(tmp_path, synth_cfg):
     with h5py.File(out / rel, "r+") as f:
         f[f"sequences/{sid}/k3/_f32"][3, 63 + 5 + 2] = np.nan  # k3/theta[3, 2] (schema 2 block)
     probs = validate_dataset(out)
-    assert any("sha256 differs" in p for p in probs)
+    assert any("checksum differs" in p for p in probs)
     assert any("non-finite" in p for p in probs)
     (out / rel).unlink()
     probs = validate_dataset(out)
@@ -247,6 +247,32 @@ def test_validate_finds_corruption(tmp_path, synth_cfg):
     assert any("not listed" in p for p in validate_dataset(out))
     from maggen_cli.main import main
     assert main(["validate", str(out)]) == 1
+
+
+def test_validate_reads_schema_2_0_sha256_checksums(tmp_path, synth_cfg):
+    """A 2.0 manifest names the shard's sha256 "sha256" and stores bare sha256 content checksums."""
+    import json
+
+    from maggen.dataset.shards import file_sha256, read_sequence, record_checksum
+
+    out = tmp_path / "old"
+    generate(synth_cfg(out, procedural=2, scene_variants=1, scenes=("office",), split="train"))
+    m = json.loads((out / "manifest.json").read_text())
+    for rel, info in m["shards"].items():
+        with h5py.File(out / rel, "r+") as f:
+            for sid in info["sequences"]:
+                g = f[f"sequences/{sid}"]
+                a = json.loads(g.attrs["attrs"])
+                a["checksum"] = m["sequences"][sid]["checksum"] = record_checksum(read_sequence(g), "sha256")
+                g.attrs["attrs"] = json.dumps(a)
+        info.pop("checksum")
+        info["sha256"] = file_sha256(out / rel)
+        info["bytes"] = (out / rel).stat().st_size
+    (out / "manifest.json").write_text(json.dumps(m))
+    assert validate_dataset(out) == []
+    m["sequences"][sid]["checksum"] = "0" * 64
+    (out / "manifest.json").write_text(json.dumps(m))
+    assert any("content checksum mismatch" in p for p in validate_dataset(out))
 
 
 def test_disk_full_while_sealing_keeps_the_parts_and_resumes(tmp_path, monkeypatch, synth_cfg):
@@ -279,7 +305,7 @@ def test_resuming_a_folder_of_another_schema_major_is_refused(tmp_path, synth_cf
     out = tmp_path / "old"
     generate(synth_cfg(out, procedural=1, scene_variants=1, scenes=("office",)))
     m = json.loads((out / "manifest.json").read_text())
-    assert m["schema_version"] == "2.0"
+    assert m["schema_version"] == "2.1"
     m["schema_version"] = "1.0"
     (out / "manifest.json").write_text(json.dumps(m))
     with pytest.raises(InputError, match="schema 1.0"):

@@ -7,9 +7,11 @@ import json
 import h5py
 import numpy as np
 import pytest
+import xxhash
 
 from maggen.dataset import Compression, check_record, record_checksum
-from maggen.dataset.shards import file_sha256, read_sequence, seal_shard, sequence_attrs, write_part
+from maggen.dataset.shards import (checksum_algo, file_checksum, file_sha256, read_sequence, seal_shard,
+                                   sequence_attrs, write_part)
 from maggen.dataset.synthetic import synthetic_record
 from maggen.errors import InputError
 
@@ -86,6 +88,18 @@ def test_part_round_trip_is_exact(tmp_path, rec, codec, keys):
     assert not list(tmp_path.glob(".*tmp*"))
 
 
+def test_checksum_is_defined_byte_for_byte(rec):
+    """docs/format.md's definition, rebuilt independently; sha256 (schema 2.0) gives the bare digest."""
+    sub = {k: rec[k] for k in ("t", "k1/flags", "acc_S")}
+    blob = b"".join(f"{k}|{sub[k].dtype.str}|{sub[k].shape}\n".encode() + sub[k].tobytes() for k in sorted(sub))
+    assert record_checksum(sub) == "xxh3-128:" + xxhash.xxh3_128(blob).hexdigest()
+    assert record_checksum(sub, "sha256") == hashlib.sha256(blob).hexdigest()
+    assert checksum_algo(record_checksum(sub)) == "xxh3-128"
+    assert checksum_algo(record_checksum(sub, "sha256")) == "sha256"
+    with pytest.raises(InputError, match="md5"):
+        record_checksum(sub, "md5")
+
+
 def test_checksum_sees_one_bit(rec):
     r = dict(rec)
     r["k3/delta"] = rec["k3/delta"].copy()
@@ -98,9 +112,11 @@ def test_seal_copies_sequences_unchanged(tmp_path, rec):
     r2 = synthetic_record(50, seed=4)
     write_part(tmp_path / "1.h5", "one", rec, {"k": 1}, comp)
     write_part(tmp_path / "2.h5", "two", r2, {"k": 2}, comp)
-    ids, sha = seal_shard([tmp_path / "1.h5", tmp_path / "2.h5"], tmp_path / "s.h5", "train", with_sha256=True)
+    ids, digest = seal_shard([tmp_path / "1.h5", tmp_path / "2.h5"], tmp_path / "s.h5", "train", with_checksum=True)
     assert ids == ["one", "two"]
-    assert sha == hashlib.sha256((tmp_path / "s.h5").read_bytes()).hexdigest() == file_sha256(tmp_path / "s.h5")
+    blob = (tmp_path / "s.h5").read_bytes()
+    assert digest == "xxh3-128:" + xxhash.xxh3_128(blob).hexdigest() == file_checksum(tmp_path / "s.h5")
+    assert file_sha256(tmp_path / "s.h5") == hashlib.sha256(blob).hexdigest() == file_checksum(tmp_path / "s.h5", "sha256")
     assert not list(tmp_path.glob(".*tmp*"))
     with h5py.File(tmp_path / "s.h5", "r") as f:
         assert f.attrs["split"] == "train" and f.attrs["n_sequences"] == 2
