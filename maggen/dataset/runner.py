@@ -2,15 +2,16 @@
 
 Crash safety (docs/generate.md, "Resuming"):
 
-1. Each job writes its finished sequence to a *part* file ``_parts/<split>/<id>.h5`` (temp file,
-   then rename). A finished job is never lost, whenever the run dies.
+1. Each job writes its finished sequence to a *part* file ``_parts/<split>/<id>.part`` (a plain
+   binary file, ``shards.write_part``; temp file, then rename). A finished job is never lost, whenever the run dies.
 2. Per split, parts are packed into shards in *plan order*: once the finished prefix of the
    split's job list fills a shard (``shard_size_mb``), it is sealed (temp file, then rename), then
    the manifest naming it is rewritten (temp, rename), then its parts are deleted. The manifest is
    the commit point; packing in plan order makes the shard boundaries independent of which
    worker finished first.
 3. On start, leftovers are cleaned up: temp files are deleted, shards the manifest does not name
-   are deleted (their parts still exist), parts the manifest already names are deleted. Jobs that
+   are deleted (their parts still exist), parts the manifest already names are deleted, and so
+   are incomplete parts (truncated by a machine crash; their jobs run again). Jobs that
    are in the manifest or have a part are skipped.
 """
 from __future__ import annotations
@@ -23,7 +24,6 @@ import traceback
 from dataclasses import dataclass, field
 from pathlib import Path
 
-import h5py
 import yaml
 
 from ..errors import InputError, MaggenError
@@ -33,7 +33,8 @@ from .manifest import CONFIG_NAME, MANIFEST_NAME, Manifest
 from .pipeline import MotionFailure, StageTimer, run_job
 from .record import SCHEMA_VERSION
 from .synthetic import synthetic_job
-from .shards import Compression, OutputError, record_checksum, seal_shard, sequence_attrs, write_part
+from .shards import (PART_SUFFIX, Compression, OutputError, part_is_complete, publish_shard, record_checksum,
+                     write_part, write_shard)
 
 PARTS_DIR = "_parts"
 
@@ -120,7 +121,7 @@ def compression_of(cfg: GenerateConfig) -> Compression:
 
 
 def part_path(out: Path, job: Job) -> Path:
-    return out / PARTS_DIR / job.split / f"{job.seq_id}.h5"
+    return out / PARTS_DIR / job.split / f"{job.seq_id}{PART_SUFFIX}"
 
 
 def manifest_entry(a: dict) -> dict:
@@ -143,7 +144,7 @@ def work(job: Job, cfg: GenerateConfig, out: str) -> JobResult:
         p = part_path(Path(out), job)
         p.parent.mkdir(parents=True, exist_ok=True)
         with timer("write"):
-            res.part_bytes = write_part(p, job.seq_id, rec, attrs, compression_of(cfg), job.split)
+            res.part_bytes = write_part(p, job.seq_id, rec, attrs, job.split)
         res.frames = int(rec["t"].shape[0])
         res.entry = manifest_entry(attrs)
     except MotionFailure as e:
@@ -245,16 +246,27 @@ def _recover(out: Path, manifest: Manifest) -> None:
     for p in out.glob("*/shard-*.h5"):
         if p.resolve() not in listed:
             p.unlink()
-    for p in (out / PARTS_DIR).glob("*/*.h5"):
-        if p.stem in manifest.sequences:
+    for p in (out / PARTS_DIR).glob(f"*/*{PART_SUFFIX}"):
+        if p.stem in manifest.sequences or not part_is_complete(p):  # incomplete: the job reruns
             p.unlink()
+    for p in (out / PARTS_DIR).glob("*/*.h5"):  # schema 2.0 parts (one-sequence HDF5): rerun
+        p.unlink()
 
 
 class _Packer:
-    """Seals parts into shards per split, in plan order (see the module docstring)."""
+    """Seals parts into shards per split, in plan order (see the module docstring).
 
-    def __init__(self, out: Path, jobs: list[Job], manifest: Manifest, limit_bytes: float):
-        self.out, self.manifest, self.limit = out, manifest, limit_bytes
+    Writing a shard (HDF5, CPU) happens in the caller's thread; committing it — hash, fsync,
+    rename, manifest, deleting its parts — in one background thread, in order, so the wait for
+    the disk overlaps the next jobs. :meth:`close` waits for the last commit; a failed commit is
+    raised by the next :meth:`pump` or by :meth:`close`.
+    """
+
+    def __init__(self, out: Path, jobs: list[Job], manifest: Manifest, limit_bytes: float,
+                 compression: Compression):
+        from concurrent.futures import ThreadPoolExecutor
+
+        self.out, self.manifest, self.limit, self.compression = out, manifest, limit_bytes, compression
         self.queues: dict[str, list[Job]] = {}
         for j in jobs:
             if j.seq_id not in manifest.sequences:
@@ -262,6 +274,12 @@ class _Packer:
         self.size: dict[str, int] = {}      # seq_id -> part bytes (finished, not sealed)
         self.entries: dict[str, dict] = {}  # seq_id -> manifest entry sent by the worker
         self.failed: set[str] = set()
+        self.next_number: dict[str, int] = {}
+        for rel, e in manifest.shards.items():
+            n = int(Path(rel).stem.split("-")[1]) + 1
+            self.next_number[e["split"]] = max(self.next_number.get(e["split"], 0), n)
+        self.committer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="maggen-commit")
+        self.pending: list = []
 
     def add(self, res: JobResult) -> None:
         if res.failure or res.fatal:
@@ -272,8 +290,24 @@ class _Packer:
                 self.entries[res.seq_id] = res.entry
 
     def pump(self, final: bool = False) -> None:
+        self._check_commits()
         for split in list(self.queues):
             self._pump_split(split, final)
+
+    def close(self, wait: bool = True) -> None:
+        """Wait for the outstanding commits (``wait``) and raise the first failure."""
+        self.committer.shutdown(wait=wait)
+        if wait:
+            self._check_commits()
+
+    def _check_commits(self) -> None:
+        still = []
+        for fut in self.pending:
+            if fut.done():
+                fut.result()  # raises the commit's error in the caller's thread
+            else:
+                still.append(fut)
+        self.pending = still
 
     def _pump_split(self, split: str, final: bool) -> None:
         q = self.queues[split]
@@ -301,22 +335,25 @@ class _Packer:
             del q[:len(group)]
 
     def _seal(self, split: str, jobs: list[Job]) -> None:
-        nums = [int(Path(s).stem.split("-")[1]) for s, e in self.manifest.shards.items() if e["split"] == split]
-        rel = f"{split}/shard-{(max(nums) + 1) if nums else 0:05d}.h5"
+        number = self.next_number.get(split, 0)
+        self.next_number[split] = number + 1
+        rel = f"{split}/shard-{number:05d}.h5"
         path = self.out / rel
         path.parent.mkdir(parents=True, exist_ok=True)
         parts = [part_path(self.out, j) for j in jobs]
-        ids, checksum = seal_shard(parts, path, split, with_checksum=True)  # hashed during the fsync
-        entries = {}
-        missing = [sid for sid in ids if sid not in self.entries]
-        if missing:  # parts of an earlier run (resumed): their entries come from the file
-            with h5py.File(path, "r") as f:
-                for sid in missing:
-                    self.entries[sid] = manifest_entry(sequence_attrs(f["sequences"][sid]))
-        for sid in ids:
-            entries[sid] = {"shard": rel, **self.entries.pop(sid)}
+        tmp, done = write_shard(parts, path, split, self.compression)
+        # parts of an earlier, killed run have no entry from a worker: their attributes say it
+        entries = {sid: {"shard": rel, **(self.entries.pop(sid, None) or manifest_entry(a))} for sid, a in done}
+        for j in jobs:
+            self.size.pop(j.seq_id, None)
+        self.pending.append(self.committer.submit(self._commit, split, rel, tmp, path, entries, parts))
+
+    def _commit(self, split: str, rel: str, tmp: Path, path: Path, entries: dict, parts: list[Path]) -> None:
+        # the order is the crash-safety argument: shard renamed, then the manifest names it, then
+        # its parts go
+        checksum = publish_shard(tmp, path, with_checksum=True)
         self.manifest.shards[rel] = {"split": split, "checksum": checksum,
-                                     "bytes": path.stat().st_size, "sequences": ids}
+                                     "bytes": path.stat().st_size, "sequences": list(entries)}
         self.manifest.sequences.update(entries)
         self.manifest.save(self.out)
         for p in parts:
@@ -395,7 +432,8 @@ def _generate(cfg: GenerateConfig, out: Path, t0: float) -> Summary:
     else:
         manifest = Manifest(config_sha256=cfg.fingerprint(), rate=float(cfg.rate))
     _recover(out, manifest)
-    packer = _Packer(out, jobs, manifest, float(cfg.shard_size_mb) * 1e6)
+    # part sizes are uncompressed: a shard ends up at most shard_size_mb
+    packer = _Packer(out, jobs, manifest, float(cfg.shard_size_mb) * 1e6, compression_of(cfg))
     todo, resumed = [], 0
     for j in jobs:
         if j.seq_id in manifest.sequences:
@@ -435,6 +473,7 @@ def _generate(cfg: GenerateConfig, out: Path, t0: float) -> Summary:
             bar.set_postfix_str(f"{summary.new_frames / max(el, 1e-9):,.0f} frames/s, {len(failures)} failed")
         tp = time.perf_counter()
         packer.pump(final=True)
+        packer.close()
         summary.stage_seconds["pack"] = summary.stage_seconds.get("pack", 0.0) + time.perf_counter() - tp
     except (MaggenError, KeyboardInterrupt):
         raise
@@ -443,6 +482,9 @@ def _generate(cfg: GenerateConfig, out: Path, t0: float) -> Summary:
                           f"are kept, rerun the same command to resume") from e
     finally:
         bar.close()
+        # let a commit in flight finish (it is consistent on its own); its error, if any, was
+        # raised above or is superseded by the one propagating
+        packer.committer.shutdown(wait=True)
     manifest.failures = [{"source": s, "reason": r} for s, r in failures]
     manifest.save(out)
     summary.failures = list(failures)

@@ -9,10 +9,10 @@ fixed cost per dataset and attribute was a large part of the write, with the lzf
 is the default codec now). :func:`read_sequence` gives back the record's keys from either layout
 (schema 1 stored one dataset per key).
 
-A *part* is a one-sequence file with the same layout as a shard, written by the job that made the
-sequence. Parts are packed into shards with HDF5's object copy, which moves the compressed chunks
-as they are (no recompression). Every file is written under a temporary name in the same folder
-and renamed into place, so a file with a final name is always complete.
+A *part* is one finished sequence in a plain binary file (:func:`write_part`), written by the job
+that made it; :func:`seal_shard` writes parts into a shard — the only HDF5 write of a sequence.
+Every file is written under a temporary name in the same folder and renamed into place, so a file
+with a final name is always complete.
 """
 from __future__ import annotations
 
@@ -253,7 +253,7 @@ def _json_default(o):
     raise TypeError(f"attribute value of type {type(o).__name__} is not JSON-serialisable")
 
 
-def _atomic_h5(path: Path):
+def _atomic_path(path: Path):
     """(temp path) for writing ``path`` atomically: same folder, hidden, pid-tagged."""
     return path.with_name(f".{path.name}.tmp-{os.getpid()}")
 
@@ -274,19 +274,62 @@ def _publish(tmp: Path, path: Path, sync: bool = True) -> None:
     os.replace(tmp, path)
 
 
-def write_part(path: str | Path, seq_id: str, record: Mapping[str, np.ndarray], attrs: Mapping,
-               compression: Compression, split: str | None = None) -> int:
-    """Write a one-sequence file atomically; return its size in bytes.
+#: Suffix and first bytes of a part file (below).
+PART_SUFFIX = ".part"
+_PART_MAGIC = b"maggen-part\x00"
+_PART_ALIGN = 64
 
-    Raises :class:`OutputError` (temp file removed) if the folder cannot be written.
+
+def _write_all(fd: int, buffers: list) -> None:
+    # os.writev may write less than asked (signals, pipe-like files): go on until all is out.
+    views = [memoryview(b).cast("B") for b in buffers if len(memoryview(b).cast("B"))]
+    while views:
+        n = os.writev(fd, views[:1024])
+        while n and views:
+            k = len(views[0])
+            if n >= k:
+                n -= k
+                views.pop(0)
+            else:
+                views[0] = views[0][n:]
+                n = 0
+
+
+def write_part(path: str | Path, seq_id: str, record: Mapping[str, np.ndarray], attrs: Mapping,
+               split: str | None = None) -> int:
+    """Write one finished sequence as a *part* file, atomically; return its size in bytes.
+
+    A part is the durable copy of one job's output until it is packed into a shard: a 12-byte magic
+    ``maggen-part\\0``, the header length (uint64 LE), a JSON header (``id``, ``split``, ``attrs``,
+    ``arrays``: ``[[key, dtype str, shape, byte offset], ...]``), then each array's raw C-order bytes
+    at 64-byte aligned offsets. It is not HDF5: writing the sequence through HDF5 twice (part, then
+    the object copy into the shard) cost more than all the physics of a frame; the shard is the
+    only HDF5 write now, done by :func:`seal_shard`. Raises :class:`OutputError` (temp file
+    removed) if the folder cannot be written.
     """
     path = Path(path)
     check_record(record, seq_id)
-    tmp = _atomic_h5(path)
+    keys = sorted(record)
+    arrays = [np.ascontiguousarray(record[k]) for k in keys]
+    table, offset = [], 0
+    for k, arr in zip(keys, arrays):
+        table.append([k, arr.dtype.str, list(arr.shape), offset])
+        offset += -(-arr.nbytes // _PART_ALIGN) * _PART_ALIGN
+    header = json.dumps({"version": 1, "id": seq_id, "split": split, "attrs": dict(attrs), "arrays": table},
+                        separators=(",", ":"), allow_nan=False, default=_json_default).encode()
+    lead = len(_PART_MAGIC) + 8 + len(header)
+    pad0 = -lead % _PART_ALIGN
+    buffers: list = [_PART_MAGIC, (len(header) + pad0).to_bytes(8, "little"), header, b" " * pad0]
+    for arr in arrays:
+        buffers.append(arr.reshape(-1).view(np.uint8) if arr.size else b"")
+        buffers.append(bytes(-arr.nbytes % _PART_ALIGN))
+    tmp = _atomic_path(path)
     try:
-        with h5py.File(tmp, "w", libver="latest") as f:
-            _root_attrs(f, split)
-            write_sequence(f.require_group("sequences").create_group(seq_id), record, attrs, compression)
+        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o644)
+        try:
+            _write_all(fd, buffers)
+        finally:
+            os.close(fd)
         _publish(tmp, path, sync=False)
     except OSError as e:
         tmp.unlink(missing_ok=True)
@@ -294,55 +337,117 @@ def write_part(path: str | Path, seq_id: str, record: Mapping[str, np.ndarray], 
     return path.stat().st_size
 
 
-def seal_shard(parts: Iterable[str | Path], shard_path: str | Path, split: str | None,
-               with_checksum: bool = False) -> list[str] | tuple[list[str], str]:
-    """Pack part files into one shard (chunks copied as they are), atomically; return the ids
-    (and, with ``with_checksum``, the shard file's checksum, :func:`file_checksum`, as well).
+@dataclass
+class Part:
+    """A part file read back: the sequence id, its split, record and attributes."""
 
-    The shard is fsynced before it is renamed into place. With ``with_checksum`` the file is hashed
-    while the fsync runs (in a thread: the fsync only waits for the disk, the hash uses the CPU),
-    so the two costs overlap instead of adding up. The parts are left in place: the caller
-    removes them once the manifest names the shard.
+    seq_id: str
+    split: str | None
+    record: dict
+    attrs: dict
+
+
+def part_is_complete(path: str | Path) -> bool:
+    """Whether a part file holds its whole header and every array (reads the header only): a part
+    truncated by a machine crash (parts are not fsynced) is found before it is packed."""
+    path = Path(path)
+    try:
+        size = path.stat().st_size
+        with open(path, "rb") as f:
+            lead = f.read(len(_PART_MAGIC) + 8)
+            if lead[:len(_PART_MAGIC)] != _PART_MAGIC or len(lead) < len(_PART_MAGIC) + 8:
+                return False
+            n = int.from_bytes(lead[len(_PART_MAGIC):], "little")
+            head = json.loads(f.read(n))
+        end = max((off + int(np.prod(shape, dtype=np.int64)) * np.dtype(dt).itemsize
+                   for _k, dt, shape, off in head["arrays"]), default=0)
+        return len(lead) + n + end <= size
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
+def read_part(path: str | Path) -> Part:
+    """Read a part file written by :func:`write_part`. Raises :class:`InputError` naming the file if
+    it is not a complete part (a part under its final name always is: it was renamed into place)."""
+    path = Path(path)
+    size = path.stat().st_size
+    with open(path, "rb", buffering=0) as f:
+        lead = f.read(len(_PART_MAGIC) + 8)
+        if len(lead) < len(_PART_MAGIC) + 8 or lead[:len(_PART_MAGIC)] != _PART_MAGIC:
+            raise InputError("not a maggen part file (bad magic)", str(path))
+        n = int.from_bytes(lead[len(_PART_MAGIC):], "little")
+        try:
+            head = json.loads(f.read(n))
+            base = len(lead) + n
+            record = {}
+            for key, dtype, shape, offset in head["arrays"]:
+                arr = np.empty(shape, dtype=np.dtype(dtype))
+                if base + offset + arr.nbytes > size:
+                    raise ValueError(f"array {key!r} runs past the end of the file")
+                f.seek(base + offset)
+                if arr.nbytes and f.readinto(arr.reshape(-1).view(np.uint8)) != arr.nbytes:
+                    raise ValueError(f"array {key!r} is truncated")
+                record[key] = arr
+            return Part(str(head["id"]), head.get("split"), record, dict(head["attrs"]))
+        except (ValueError, KeyError, TypeError) as e:
+            raise InputError(f"corrupt part file ({e})", str(path)) from None
+
+
+def write_shard(parts: Iterable[str | Path], shard_path: str | Path, split: str | None,
+                compression: Compression | None = None) -> tuple[Path, list[tuple[str, dict]]]:
+    """First step of sealing a shard: write part files into the shard's temporary file (the layout
+    of :func:`write_sequence`, filtered with ``compression``, default :class:`Compression`\\ ()).
+
+    Returns ``(temporary path, [(sequence id, attributes)] in part order)``; the shard gets its
+    final name with :func:`publish_shard`. On an error the temporary file is removed
+    (:class:`OutputError` if the folder cannot be written). The parts are left in place.
     """
+    compression = compression or Compression()
     shard_path = Path(shard_path)
-    tmp = _atomic_h5(shard_path)
-    ids: list[str] = []
+    tmp = _atomic_path(shard_path)
+    done: list[tuple[str, dict]] = []
     try:
         with h5py.File(tmp, "w", libver="latest") as dst:
             _root_attrs(dst, split)
             seqs = dst.create_group("sequences")
             for p in parts:
-                with h5py.File(p, "r") as src:
-                    for sid in src["sequences"]:
-                        src.copy(src["sequences"][sid], seqs, name=sid)
-                        ids.append(sid)
-            dst.attrs["n_sequences"] = len(ids)
-        if not with_checksum:
-            _publish(tmp, shard_path)
-            return ids
-        import threading
-
-        failed: list[BaseException] = []
-
-        def publish():
-            try:
-                _publish(tmp, shard_path)
-            except BaseException as e:  # re-raised below, in the caller's thread
-                failed.append(e)
-
-        with open(tmp, "rb", buffering=0) as f:  # opened before the rename: same file after it
-            th = threading.Thread(target=publish, name="maggen-fsync")
-            th.start()
-            try:
-                digest = _hash_fileobj(f, CHECKSUM_ALGO)
-            finally:
-                th.join()
-        if failed:
-            raise failed[0]
+                part = read_part(p)
+                write_sequence(seqs.create_group(part.seq_id), part.record, part.attrs, compression)
+                done.append((part.seq_id, part.attrs))
+            dst.attrs["n_sequences"] = len(done)
     except OSError as e:
         tmp.unlink(missing_ok=True)
         raise _os_error(e, shard_path) from None
-    return ids, digest
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return tmp, done
+
+
+def publish_shard(tmp: str | Path, shard_path: str | Path, with_checksum: bool = False) -> str | None:
+    """Second step of sealing: hash the temporary file (``with_checksum``: :func:`file_checksum`,
+    returned), fsync it and rename it to ``shard_path``. It only waits for the disk, so the runner
+    does it in a background thread while the next jobs run. On an error the temporary file is
+    removed and :class:`OutputError` raised."""
+    tmp, shard_path = Path(tmp), Path(shard_path)
+    try:
+        digest = file_checksum(tmp) if with_checksum else None
+        _publish(tmp, shard_path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise _os_error(e, shard_path) from None
+    return digest
+
+
+def seal_shard(parts: Iterable[str | Path], shard_path: str | Path, split: str | None,
+               compression: Compression | None = None,
+               with_checksum: bool = False) -> list[str] | tuple[list[str], str]:
+    """Pack part files into one shard atomically (:func:`write_shard`, then :func:`publish_shard`);
+    return the ids (and, with ``with_checksum``, the shard file's checksum as well)."""
+    tmp, done = write_shard(parts, shard_path, split, compression)
+    digest = publish_shard(tmp, shard_path, with_checksum)
+    ids = [sid for sid, _ in done]
+    return (ids, digest) if with_checksum else ids
 
 
 def sequence_layout(group: h5py.Group) -> dict[str, tuple[str, int | None, int | None, tuple]]:

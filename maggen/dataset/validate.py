@@ -8,7 +8,7 @@ import h5py
 from ..errors import InputError
 from .manifest import Manifest
 from .record import SCHEMA_VERSION, check_record
-from .shards import FORMAT_NAME, checksum_algo, file_checksum, read_sequence, record_checksum, sequence_attrs
+from .shards import FORMAT_NAME, PART_SUFFIX, checksum_algo, file_checksum, read_sequence, record_checksum, sequence_attrs
 from .splits import check_disjoint
 
 #: Sequence attributes every shard must carry (docs/format.md).
@@ -47,7 +47,7 @@ def validate_dataset(root: str | Path, check_data: bool = True) -> list[str]:
         rel = p.relative_to(root).as_posix()
         if rel not in listed:
             problems.append(f"{rel}: shard not listed in the manifest")
-    parts = sorted((root / "_parts").glob("*/*.h5"))
+    parts = sorted((root / "_parts").glob(f"*/*{PART_SUFFIX}"))
     if parts:
         problems.append(f"unfinished run: {len(parts)} finished sequence(s) not yet packed into shards "
                         f"(rerun the same generate command)")

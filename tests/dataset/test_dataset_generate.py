@@ -40,7 +40,7 @@ def test_dataset_is_valid_and_complete(synth_ds, synth_cfg):
     # every shard respects the bound unless it holds a single sequence
     for rel, e in m.shards.items():
         assert e["bytes"] <= 2e6 or len(e["sequences"]) == 1
-    assert not list((out / "_parts").glob("*/*.h5"))
+    assert not list((out / "_parts").glob("*/*.part"))
     saved = GenerateConfig.load(out / "config.yaml")
     assert saved.content_dict() == GenerateConfig.from_dict(synth_cfg(out)).content_dict()
 
@@ -135,7 +135,7 @@ def test_killed_run_leaves_no_corrupt_shard_and_resumes(tmp_path):
         with h5py.File(p, "r") as f:
             assert f.attrs["format"] == "maggen-shard"
     m = Manifest.load(out)
-    done = len(m.sequences) + len(list((out / "_parts").glob("*/*.h5")))
+    done = len(m.sequences) + len(list((out / "_parts").glob("*/*.part")))
     assert 0 < done < 40
     s = generate(dict(out=str(out), procedural=40, scene_variants=1, scenes=("office",),
                       pipeline="synthetic", shard_size_mb=0.5, progress=False, seed=7))
@@ -181,13 +181,13 @@ def test_unwritable_output_is_a_clear_error(tmp_path, synth_cfg):
 def test_disk_full_leaves_no_partial_file(tmp_path, monkeypatch, synth_cfg):
     import maggen.dataset.shards as shards
 
-    real = shards.write_sequence
+    real = shards._write_all
 
-    def full(group, record, attrs, compression):
-        real(group, record, attrs, compression)
+    def full(fd, buffers):  # the part's first bytes reach the disk, then it is full
+        real(fd, buffers[:2])
         raise OSError(errno.ENOSPC, "No space left on device")
 
-    monkeypatch.setattr(shards, "write_sequence", full)
+    monkeypatch.setattr(shards, "_write_all", full)
     out = tmp_path / "o"
     with pytest.raises(OutputError, match="disk full"):
         generate(synth_cfg(out, procedural=2, scene_variants=1))
@@ -291,12 +291,22 @@ def test_disk_full_while_sealing_keeps_the_parts_and_resumes(tmp_path, monkeypat
     with pytest.raises(OutputError, match="disk full"):
         generate(cfg)
     assert not list(out.glob("*/shard-*.h5")) and not list(out.rglob(".*.tmp-*"))
-    parts = list((out / "_parts").glob("*/*.h5"))
+    parts = list((out / "_parts").glob("*/*.part"))
     assert parts
     monkeypatch.setattr(shards, "_publish", real)
+    ref = {sid: e["checksum"] for sid, e in _ref_manifest(tmp_path, cfg).sequences.items()}
+    # a machine crash may truncate a part (parts are not fsynced): it is found and its job reruns
+    blob = parts[0].read_bytes()
+    parts[0].write_bytes(blob[: len(blob) // 2])
     s = generate(cfg)
-    assert s.ok and s.sequences == 3 and s.resumed == len(parts)
+    assert s.ok and s.sequences == 3 and s.resumed == len(parts) - 1
     assert validate_dataset(out) == []
+    assert {sid: e["checksum"] for sid, e in Manifest.load(out).sequences.items()} == ref
+
+
+def _ref_manifest(tmp_path, cfg):
+    generate({**cfg, "out": str(tmp_path / "reference")})
+    return Manifest.load(tmp_path / "reference")
 
 
 def test_resuming_a_folder_of_another_schema_major_is_refused(tmp_path, synth_cfg):

@@ -10,8 +10,8 @@ import pytest
 import xxhash
 
 from maggen.dataset import Compression, check_record, record_checksum
-from maggen.dataset.shards import (checksum_algo, file_checksum, file_sha256, read_sequence, seal_shard,
-                                   sequence_attrs, write_part)
+from maggen.dataset.shards import (checksum_algo, file_checksum, file_sha256, read_part, read_sequence,
+                                   seal_shard, sequence_attrs, write_part)
 from maggen.dataset.synthetic import synthetic_record
 from maggen.errors import InputError
 
@@ -40,12 +40,40 @@ def test_check_record_rejects(rec, mutate, msg):
         check_record(r, "x")
 
 
+def _one_sequence_shard(tmp_path, seq_id, rec, attrs, comp):
+    write_part(tmp_path / f"{seq_id}.part", seq_id, rec, attrs)
+    seal_shard([tmp_path / f"{seq_id}.part"], tmp_path / f"{seq_id}.h5", "train", comp)
+    return tmp_path / f"{seq_id}.h5"
+
+
+def test_part_round_trip_is_exact_and_corruption_is_named(tmp_path, rec):
+    attrs = {"frames": 321, "seeds": {"scene": 2**62}, "eps": np.float64(0.15)}
+    p = tmp_path / "a.part"
+    size = write_part(p, "seq-a", rec, attrs, "val")
+    assert size == p.stat().st_size and not list(tmp_path.glob(".*tmp*"))
+    part = read_part(p)
+    assert (part.seq_id, part.split, part.attrs) == ("seq-a", "val", {**attrs, "eps": 0.15})
+    assert set(part.record) == set(rec)
+    for k in rec:
+        assert part.record[k].dtype == rec[k].dtype and part.record[k].flags.c_contiguous
+        np.testing.assert_array_equal(part.record[k], rec[k])
+    blob = p.read_bytes()
+    (tmp_path / "short.part").write_bytes(blob[:-4096])
+    with pytest.raises(InputError, match=r"short\.part.*runs past the end"):
+        read_part(tmp_path / "short.part")
+    (tmp_path / "x.part").write_bytes(b"\x89HDF" + blob[4:])
+    with pytest.raises(InputError, match="bad magic"):
+        read_part(tmp_path / "x.part")
+    with pytest.raises(InputError, match="k3/delta"):  # the record is checked before anything is written
+        write_part(tmp_path / "b.part", "b", {**rec, "k3/delta": rec["k3/delta"][:, :4]}, attrs)
+    assert not (tmp_path / "b.part").exists()
+
+
 @pytest.mark.parametrize("codec, keys", [("lz4", "auto"), ("lzf", "auto"), ("gzip", "auto"), ("lzf", "all"),
                                          ("lz4", "all"), ("none", "all")])
-def test_part_round_trip_is_exact(tmp_path, rec, codec, keys):
-    p = tmp_path / "a.h5"
-    write_part(p, "seq-a", rec, {"frames": 321, "variants": ["k1", "k3"], "split": "train"},
-               Compression(codec, 4, True, 100, keys))
+def test_shard_round_trip_is_exact(tmp_path, rec, codec, keys):
+    p = _one_sequence_shard(tmp_path, "seq-a", rec, {"frames": 321, "variants": ["k1", "k3"], "split": "train"},
+                            Compression(codec, 4, True, 100, keys))
     with h5py.File(p, "r") as f:
         g = f["sequences/seq-a"]
         back = read_sequence(g)
@@ -110,9 +138,10 @@ def test_checksum_sees_one_bit(rec):
 def test_seal_copies_sequences_unchanged(tmp_path, rec):
     comp = Compression("lzf", 4, True, 64)
     r2 = synthetic_record(50, seed=4)
-    write_part(tmp_path / "1.h5", "one", rec, {"k": 1}, comp)
-    write_part(tmp_path / "2.h5", "two", r2, {"k": 2}, comp)
-    ids, digest = seal_shard([tmp_path / "1.h5", tmp_path / "2.h5"], tmp_path / "s.h5", "train", with_checksum=True)
+    write_part(tmp_path / "1.part", "one", rec, {"k": 1})
+    write_part(tmp_path / "2.part", "two", r2, {"k": 2})
+    ids, digest = seal_shard([tmp_path / "1.part", tmp_path / "2.part"], tmp_path / "s.h5", "train", comp,
+                             with_checksum=True)
     assert ids == ["one", "two"]
     blob = (tmp_path / "s.h5").read_bytes()
     assert digest == "xxh3-128:" + xxhash.xxh3_128(blob).hexdigest() == file_checksum(tmp_path / "s.h5")
@@ -150,8 +179,7 @@ def test_sequence_attrs_round_trip_as_one_json_object(tmp_path, rec):
     attrs = {"frames": 321, "rate": 100.0, "variants": ["k1", "k3"], "seeds": {"scene": 2**62},
              "scene": '"room": {"size": [1.0e-05, 2.0]}\n', "ok": True, "eps": np.float64(0.15),
              "n": np.int64(7)}
-    write_part(tmp_path / "a.h5", "a", rec, attrs, Compression("none"))
-    with h5py.File(tmp_path / "a.h5", "r") as f:
+    with h5py.File(_one_sequence_shard(tmp_path, "a", rec, attrs, Compression("none")), "r") as f:
         g = f["sequences/a"]
         assert list(g.attrs) == ["attrs"]
         back = sequence_attrs(g)
