@@ -24,7 +24,7 @@ class Manifest:
 
     shards: ``{relative path: {"split", "checksum", "bytes", "sequences": [ids]}}`` (schema 2.0
       manifests name the shard's checksum ``"sha256"``).
-    sequences: ``{id: {"shard", "split", "frames", "motion_id", "motion_source", "motion_sha256",
+    sequences: ``{id: {"shard", "split", "frames", "motion_id", "motion_source", "motion_checksum",
     "preset", "scene_variant", "scene_seed", "variants", "checksum"}}``.
     failures: ``[{"source", "reason"}]`` of the last run.
     """

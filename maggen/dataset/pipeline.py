@@ -9,7 +9,6 @@ runs.
 from __future__ import annotations
 
 import functools
-import hashlib
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass, field
@@ -55,20 +54,18 @@ class MotionFailure(Exception):
 
 # --- adapters to the stages (kept small: each names the contract it relies on) ----------------
 
-def _sha256_file(path: str) -> str:
-    from .shards import file_sha256  # one reused buffer
+def _motion_checksum(motion) -> str:
+    """xxh3-128 of a motion given as arrays (procedural, or passed in memory), tagged like the
+    shards' checksums."""
+    import xxhash
 
-    return file_sha256(path)
-
-
-def _sha256_motion(motion) -> str:
-    h = hashlib.sha256()
+    h = xxhash.xxh3_128()
     for name in ("poses", "trans", "betas"):
         a = np.ascontiguousarray(np.asarray(getattr(motion, name), dtype=np.float64))
         h.update(name.encode())
-        h.update(a.tobytes())
+        h.update(a.view(np.uint8).reshape(-1))
     h.update(str(float(motion.rate)).encode())
-    return h.hexdigest()
+    return f"xxh3-128:{h.hexdigest()}"
 
 
 @functools.lru_cache(maxsize=8)
@@ -180,9 +177,10 @@ def _with_parts(smooth, local_rot, trans):
 # --- the job ------------------------------------------------------------------------------------
 
 def load_motion(job: Job, cfg: GenerateConfig):
-    """The job's Motion and the sha256 of its input; raises :class:`MotionFailure`."""
+    """The job's Motion and the checksum of its input (``shards.file_checksum``); raises
+    :class:`MotionFailure`."""
     if job.motion is not None:
-        return job.motion, _sha256_motion(job.motion)
+        return job.motion, _motion_checksum(job.motion)
     if job.motion_source.startswith("procedural:"):
         from ..motion import procedural_motion
 
@@ -190,11 +188,13 @@ def load_motion(job: Job, cfg: GenerateConfig):
         body = _body(cfg.body, None)
         # generated on this body's own skeleton, so its soles rest on the floor and stay in contact
         motion = procedural_motion(int(index), int(seed), rest_joints=body.rest_joints, floor_y=body.floor_y)
-        return motion, _sha256_motion(motion)
+        return motion, _motion_checksum(motion)
     from ..motion import load_amass
 
     try:
-        sha = _sha256_file(job.motion_source)
+        from .shards import file_checksum
+
+        checksum = file_checksum(job.motion_source)
         motion = load_amass(job.motion_source)
     except InputError as e:
         raise MotionFailure(job.motion_source, e.what) from None
@@ -202,7 +202,7 @@ def load_motion(job: Job, cfg: GenerateConfig):
         raise MotionFailure(job.motion_source, f"unreadable: {e.strerror or e}") from None
     except Exception as e:  # a corrupt file may fail anywhere inside numpy's zip reader
         raise MotionFailure(job.motion_source, f"corrupt or unsupported: {type(e).__name__}: {e}") from None
-    return motion, sha
+    return motion, checksum
 
 
 def _floor_aligned(motion, body):
@@ -224,7 +224,7 @@ _PREPARED: dict = {}
 
 
 def _prepared_motion(job: Job, cfg: GenerateConfig, timer: StageTimer):
-    """(motion, sha256, body, resampled motion) of a job, cached per process for the last motion.
+    """(motion, checksum, body, resampled motion) of a job, cached per process for the last motion.
 
     The jobs of one motion (its presets and scene variants) run one after the other in the same
     worker (the runner sends them as one task), so the motion is loaded, put on the floor and
@@ -237,7 +237,7 @@ def _prepared_motion(job: Job, cfg: GenerateConfig, timer: StageTimer):
     if hit is not None:
         return hit
     with timer("load"):
-        motion, sha = load_motion(job, cfg)
+        motion, checksum = load_motion(job, cfg)
         betas = getattr(motion, "betas", None)
         body = _body(cfg.body, None if betas is None else np.asarray(betas, dtype=np.float64).tobytes())
         if cfg.align_floor and job.motion is None and not job.motion_source.startswith("procedural:"):
@@ -249,7 +249,7 @@ def _prepared_motion(job: Job, cfg: GenerateConfig, timer: StageTimer):
             smooth = resample(motion, float(cfg.rate))
         except InputError as e:
             raise MotionFailure(job.motion_source, e.what) from None
-    out = (motion, sha, body, smooth)
+    out = (motion, checksum, body, smooth)
     _PREPARED.clear()  # keep one motion: a worker runs the jobs of a motion back to back
     _PREPARED[key] = out
     return out
@@ -274,7 +274,7 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
              "sensor": derive_seed(cfg.seed, "sensor", job.seq_id),
              "naive": derive_seed(cfg.seed, "naive", job.seq_id)}
     rate = float(cfg.rate)
-    motion, motion_sha, body, smooth = _prepared_motion(job, cfg, timer)
+    motion, motion_sum, body, smooth = _prepared_motion(job, cfg, timer)
     with timer("scene"):
         scene = sample_scene_cached(job.preset, job.scene_seed)
         engine = FieldEngine(scene)
@@ -333,7 +333,7 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
     attrs = {
         "id": job.seq_id, "motion_id": job.motion_id,
         "motion_source": job.motion_source + (f":{motion.source}" if job.motion_source.startswith("procedural:") else ""),
-        "motion_sha256": motion_sha, "preset": job.preset, "preset_name": preset_name(job.preset),
+        "motion_checksum": motion_sum, "preset": job.preset, "preset_name": preset_name(job.preset),
         "scene_variant": int(job.scene_variant), "scene_seed": int(job.scene_seed),
         "seed": int(cfg.seed), "seeds": {k: int(v) for k, v in seeds.items()}, "split": job.split,
         "rate": rate, "frames": int(T), "scene": scene_yaml, "earth_field_uT": float(F),

@@ -127,7 +127,7 @@ def part_path(out: Path, job: Job) -> Path:
 def manifest_entry(a: dict) -> dict:
     """A sequence's manifest entry (docs/format.md) from its attributes, ``shard`` not yet set."""
     return {"split": a["split"], "frames": int(a["frames"]), "motion_id": a["motion_id"],
-            "motion_source": a["motion_source"], "motion_sha256": a["motion_sha256"],
+            "motion_source": a["motion_source"], "motion_checksum": a["motion_checksum"],
             "preset": a["preset"], "scene_variant": int(a["scene_variant"]),
             "scene_seed": int(a["scene_seed"]), "variants": list(a["variants"]), "checksum": a["checksum"]}
 

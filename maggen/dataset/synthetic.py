@@ -74,7 +74,7 @@ def synthetic_job(job, cfg, timer=None) -> tuple[dict, dict]:
         rec = synthetic_record(T, seed, cfg.fusion_variants, cfg.rate)
     attrs = {
         "id": job.seq_id, "motion_id": job.motion_id, "motion_source": job.motion_source,
-        "motion_sha256": "0" * 64, "preset": job.preset, "preset_name": job.preset,
+        "motion_checksum": "xxh3-128:" + "0" * 32, "preset": job.preset, "preset_name": job.preset,
         "scene_variant": int(job.scene_variant), "scene_seed": int(job.scene_seed),
         "seed": int(cfg.seed), "seeds": {"synthetic": seed}, "split": job.split,
         "rate": float(cfg.rate), "frames": T, "scene": "synthetic: true\n", "earth_field_uT": 50.0,

@@ -12,7 +12,7 @@ from .shards import FORMAT_NAME, PART_SUFFIX, checksum_algo, file_checksum, read
 from .splits import check_disjoint
 
 #: Sequence attributes every shard must carry (docs/format.md).
-REQUIRED_ATTRS = ("id", "motion_id", "motion_source", "motion_sha256", "preset", "scene_variant",
+REQUIRED_ATTRS = ("id", "motion_id", "motion_source", "motion_checksum", "preset", "scene_variant",
                   "scene_seed", "seed", "seeds", "split", "rate", "frames", "scene", "variants",
                   "maggen_version", "schema_version", "checksum")
 
