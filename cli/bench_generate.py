@@ -10,7 +10,9 @@ def register(subparsers) -> None:
                                           "variants k1 and k3, written compressed, in one process with one "
                                           "BLAS thread; reports frames/s per core, the time share of each "
                                           "stage, peak memory, and the WindowDataset read speed.")
-    p.add_argument("--motions", type=int, default=8, help="motions to time (default 8)")
+    p.add_argument("--shard-size-mb", type=float, default=64.0,
+                   help="shard size bound (default 64: several shards, so commits overlap jobs as in a long run)")
+    p.add_argument("--motions", type=int, default=32, help="motions to time (default 32, about 57,000 frames)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--preset", default="office")
     p.add_argument("--compression", choices=["lz4", "lzf", "gzip", "none"], default=None,
@@ -27,7 +29,7 @@ def run(args) -> int:
     from maggen.bench.generate import _fmt, bench_generate
 
     res = bench_generate(args.motions, args.seed, args.preset, args.compression, args.compress_keys,
-                         profile=args.profile, read=args.read, jobs=args.jobs)
+                         profile=args.profile, read=args.read, jobs=args.jobs, shard_size_mb=args.shard_size_mb)
     if args.json:
         print_json(res)
     else:

@@ -82,9 +82,9 @@ def _write_motions(folder: Path, count: int, seed: int) -> tuple[int, float]:
     return frames, time.perf_counter() - t0
 
 
-def bench_generate(motions: int = 8, seed: int = 0, preset: str = "office", compression: str | None = None,
+def bench_generate(motions: int = 32, seed: int = 0, preset: str = "office", compression: str | None = None,
                    compress_keys: str = "auto", out: str | Path | None = None, profile: bool = False,
-                   read: bool = True, jobs: int = 1) -> dict:
+                   read: bool = True, jobs: int = 1, shard_size_mb: float = 64.0) -> dict:
     """Run the generator on ``motions`` AMASS-format files and report its speed.
 
     The files are procedural motions written by ``save_amass`` beforehand (that synthesis is timed
@@ -106,7 +106,9 @@ def bench_generate(motions: int = 8, seed: int = 0, preset: str = "office", comp
         compression = GenerateConfig(out="-", procedural=1).compression
     tmp = tempfile.TemporaryDirectory(prefix="maggen-bench-") if out is None else None
     root = Path(out or tmp.name)
-    base = dict(scenes=(preset,), scene_variants=1, seed=seed, rate=100.0,
+    # 64 MB shards: the run seals several, so their commits (hash, fsync) overlap the next jobs as
+    # in a long run; the last commit, which nothing overlaps, is counted ("commit")
+    base = dict(scenes=(preset,), scene_variants=1, seed=seed, rate=100.0, shard_size_mb=float(shard_size_mb),
                 fusion_variants=("k1", "k3"), compression=compression, compress_keys=compress_keys,
                 jobs=1, progress=False, split="train")
     try:
@@ -128,12 +130,14 @@ def bench_generate(motions: int = 8, seed: int = 0, preset: str = "office", comp
         job_total = sum(s.stage_seconds.values())
         share = {k: v / wall for k, v in sorted(s.stage_seconds.items(), key=lambda kv: -kv[1])}
         share["overhead"] = max(wall - job_total, 0.0) / wall
+        us_per_frame = {k: 1e6 * v * wall / max(s.new_frames, 1) for k, v in share.items()}
         fps = s.new_frames / wall
         res = {
             "frames_per_s_per_core": fps, "target_frames_per_s_per_core": TARGET_FPS_PER_CORE,
             "pass": fps >= TARGET_FPS_PER_CORE, "frames": s.new_frames, "sequences": s.new_sequences,
             "mean_frames_per_sequence": s.new_frames / max(s.new_sequences, 1),
             "hours": s.hours, "wall_s": wall, "stage_seconds": s.stage_seconds, "stage_share": share,
+            "stage_us_per_frame": us_per_frame, "us_per_frame": 1e6 * wall / max(s.new_frames, 1),
             "bottleneck": max(share, key=share.get) if share else None,
             "bytes_per_frame": nbytes / max(s.new_frames, 1), "shard_bytes": nbytes,
             "compression": compression, "compress_keys": compress_keys, "preset": preset,
@@ -169,7 +173,9 @@ def _fmt(res: dict) -> str:
          f"{res['target_frames_per_s_per_core']:,}: {'PASS' if res['pass'] else 'FAIL'})",
          f"  {res['bytes_per_frame']:.0f} B/frame on disk ({res['compression']}), peak memory "
          f"{res['peak_memory_mb']:.0f} MB, bottleneck stage: {res['bottleneck']}",
-         "  time share: " + ", ".join(f"{k} {100 * v:.1f}%" for k, v in res["stage_share"].items())]
+         "  time share: " + ", ".join(f"{k} {100 * v:.1f}%" for k, v in res["stage_share"].items()),
+         f"  µs per frame: {res['us_per_frame']:.1f} = " + " + ".join(
+             f"{k} {v:.2f}" for k, v in res["stage_us_per_frame"].items())]
     if "parallel" in res:
         p = res["parallel"]
         L.append(f"  with {p['jobs']} joblib processes: {p['frames_per_s']:,.0f} frames/s wall clock "

@@ -473,8 +473,11 @@ def _generate(cfg: GenerateConfig, out: Path, t0: float) -> Summary:
             bar.set_postfix_str(f"{summary.new_frames / max(el, 1e-9):,.0f} frames/s, {len(failures)} failed")
         tp = time.perf_counter()
         packer.pump(final=True)
+        tc = time.perf_counter()
         packer.close()
-        summary.stage_seconds["pack"] = summary.stage_seconds.get("pack", 0.0) + time.perf_counter() - tp
+        summary.stage_seconds["pack"] = summary.stage_seconds.get("pack", 0.0) + tc - tp
+        # the last shard's hash and fsync: the one commit that no job overlaps
+        summary.stage_seconds["commit"] = time.perf_counter() - tc
     except (MaggenError, KeyboardInterrupt):
         raise
     except Exception as e:  # a worker process died, the Dask cluster went away, ...
