@@ -162,7 +162,15 @@ def _fuse_variant(variant: str, raw, mag_norm, neighbour_pos, R_gt, earth, cfg: 
         det, backend = fusion.DetectorParams(k=int(variant[1:]), eps=cfg.detector_eps), "eskf"
     res = fusion.fuse(raw.acc, raw.gyr, mag_norm, raw.t, neighbour_pos, params, det, backend=backend,
                       R0=R0, source=source)
-    return to_world @ np.asarray(res.R, dtype=np.float64), np.asarray(res.flags, dtype=bool)
+    return _turn_up(h, np.asarray(res.R, dtype=np.float64)), np.asarray(res.flags, dtype=bool)
+
+
+def _turn_up(h: float, R: np.ndarray) -> np.ndarray:
+    """``rot_up(h) @ R`` for a stack of matrices ``R`` (..., 3, 3), as one (3, 3) × (3, 3N) product:
+    numpy's batched 3×3 matmul cost twice as much (~1 ms per sequence and variant)."""
+    n = R.size // 9
+    rows = R.reshape(n, 3, 3).transpose(1, 0, 2).reshape(3, 3 * n)
+    return np.ascontiguousarray((rot_up(h) @ rows).reshape(3, n, 3).transpose(1, 0, 2)).reshape(R.shape)
 
 
 def _with_parts(smooth, local_rot, trans):

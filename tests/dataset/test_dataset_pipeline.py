@@ -142,3 +142,11 @@ def test_real_loader_failures_are_reported_and_skipped(tmp_path):
     assert set(bad) == {"broken.npz", "odd.npz"}
     assert "poses" in bad["odd.npz"]
     assert validate_dataset(tmp_path / "o") == []
+
+
+def test_turn_up_equals_the_matrix_product():
+    from maggen.dataset.pipeline import _turn_up
+    from maggen.rotations import rot_up
+
+    R = np.random.default_rng(3).standard_normal((37, 6, 3, 3))
+    np.testing.assert_allclose(_turn_up(-0.61, R), rot_up(-0.61) @ R, rtol=0, atol=1e-14)
