@@ -69,3 +69,88 @@ def run(n_points: int = 60_000, n_objects: int = 20, seed: int = 0, repeat: int 
         }
     return {"bench": "field", "scene": "office preset, 20 objects (+ floor grid)", "dtype": "float64",
             "threads": 1, **rows}
+
+
+_JOB_STAGES = ("scene", "engine", "field", "imu", "scene_yaml", "walkable")
+
+
+def _job_inputs(motions: int, seed: int, preset: str):
+    """(scene seed, R_GS (T, 6, 3, 3), pos (T, 6, 3)) of ``motions`` procedural motions on the
+    open body, each turned and moved into its own sampled scene's walkable area as the
+    generator does (``maggen.dataset.placement``)."""
+    from types import SimpleNamespace
+
+    from maggen._rng import derive_seed, rng
+    from maggen.body import load_body, place
+    from maggen.dataset.placement import place_in_room, walkable_target
+    from maggen.motion import procedural_motion, resample
+    from maggen.scene import load_preset
+    from maggen.scene.presets import _sample_validated
+
+    d = load_preset(preset)
+    body = load_body("open")
+    out = []
+    for i in range(motions):
+        smooth = resample(procedural_motion(i, seed, rest_joints=body.rest_joints, floor_y=body.floor_y), 100.0)
+        s_seed = derive_seed(seed, "bench-job", i)
+        scene = _sample_validated(d, s_seed, preset)
+        heading = float(rng(s_seed, "heading").uniform(-np.pi, np.pi))
+        rot, trans = place_in_room(np.asarray(smooth.rot), np.asarray(smooth.trans),
+                                   walkable_target(scene, np.asarray(smooth.trans), heading), heading)
+        traj = place(SimpleNamespace(rot=rot, trans=trans, rate=100.0), body)
+        out.append((s_seed, np.asarray(traj.R_GS, dtype=np.float64), np.asarray(traj.pos, dtype=np.float64)))
+    return d, out
+
+
+def bench_job_stages(motions: int = 8, seed: int = 0, preset: str = "office", repeat: int = 3,
+                     dipole_precision: str = "float64") -> dict:
+    """Time per frame of the scene, field and IMU stages of a generation job, as
+    ``maggen.dataset.pipeline.run_job`` calls them: ``_sample_validated(preset, seed)``,
+    ``FieldEngine(scene)``, ``engine.B(pos (T·6, 3))``, ``simulate(...)`` with the method's
+    sensor model, ``scene.to_yaml(compact=True)`` and ``scene.walkable.contains``.
+
+    Inputs are ``motions`` procedural motions (100 Hz, six IMUs) placed in their own office
+    scenes. Each stage is timed as the best of ``repeat`` passes over all motions (CPU time of
+    this process, which the other processes of a loaded machine disturb less than wall time),
+    after :func:`maggen.scene.warm_up` and :func:`maggen.imu.warm_up`, whose one-off cost per
+    process is reported as ``warm_up_s``. ``dipole_precision`` is passed to the engine.
+    Returns µs per frame per stage and in total.
+    """
+    import time
+
+    from maggen.imu import SensorModel, simulate
+    from maggen.imu import warm_up as imu_warm_up
+    from maggen.scene import FieldEngine, warm_up
+    from maggen.scene.presets import _sample_validated
+
+    d, jobs = _job_inputs(motions, seed, preset)
+    t0 = time.perf_counter()
+    warm_up()
+    imu_warm_up()
+    warm_s = time.perf_counter() - t0
+    frames = sum(len(R) for _, R, _ in jobs)
+    best = {k: float("inf") for k in _JOB_STAGES}
+    for _ in range(max(1, int(repeat))):
+        tot = dict.fromkeys(_JOB_STAGES, 0.0)
+        for s_seed, R, pos in jobs:
+            t = [time.process_time()]
+            scene = _sample_validated(d, s_seed, preset)
+            t.append(time.process_time())
+            eng = FieldEngine(scene, dipole_precision=dipole_precision)
+            t.append(time.process_time())
+            B = eng.B(pos.reshape(-1, 3)).reshape(pos.shape)
+            t.append(time.process_time())
+            simulate(R, pos, B, 100.0, SensorModel.method(scene.earth.magnitude_uT), s_seed, dtype=np.float32)
+            t.append(time.process_time())
+            scene.to_yaml(compact=True)
+            t.append(time.process_time())
+            scene.walkable.contains(pos[:, 0, [0, 2]])
+            t.append(time.process_time())
+            for k, a, b in zip(_JOB_STAGES, t[:-1], t[1:]):
+                tot[k] += b - a
+        best = {k: min(best[k], tot[k]) for k in _JOB_STAGES}
+    us = {k: 1e6 * v / frames for k, v in best.items()}
+    return {"bench": "field-job", "preset": preset, "motions": motions, "frames": frames, "imus": 6,
+            "dipole_precision": dipole_precision,
+            "rate_hz": 100.0, "us_per_frame": us, "total_us_per_frame": sum(us.values()),
+            "target_us_per_frame": 5.0, "warm_up_s": warm_s}

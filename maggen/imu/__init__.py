@@ -7,11 +7,11 @@ from .ideal import (angular_velocity, linear_acceleration, magnetic_field, rotat
                     specific_force)
 from .model import REFERENCE_EARTH_UT, SensorModel
 from .sensor_errors import SensorErrors, apply_errors, draw_errors, noise_draws
-from .simulate import MIN_FRAMES, RawIMU, simulate
+from .simulate import MIN_FRAMES, RawIMU, simulate, warm_up
 from .timing import timestamps
 
 __all__ = [
-    "SensorModel", "REFERENCE_EARTH_UT", "RawIMU", "simulate", "MIN_FRAMES",
+    "SensorModel", "REFERENCE_EARTH_UT", "RawIMU", "simulate", "MIN_FRAMES", "warm_up",
     "SensorErrors", "draw_errors", "apply_errors", "noise_draws", "timestamps",
     "specific_force", "angular_velocity", "magnetic_field", "linear_acceleration",
     "rotation_increment",

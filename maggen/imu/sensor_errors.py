@@ -1,8 +1,9 @@
 """Drawing and applying the sensor errors of :class:`~maggen.imu.model.SensorModel`.
 
 Each error component has its own random stream, derived from the seed and the component's name
-(``maggen._rng.rng(seed, "imu", name)``): switching one error on or off, or changing its size,
-leaves every other component's draws unchanged.
+(``maggen._rng.rng(seed, "imu", name)``; the per-sample noise from ``derive_seed(seed, "imu",
+name)``): switching one error on or off, or changing its size, leaves every other component's
+draws unchanged.
 """
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._rng import rng
+from .._rng import derive_seed, rng
+from ._normal import standard_normal
 from .model import SensorModel
 
 SENSORS = ("acc", "gyr", "mag")
@@ -85,15 +87,17 @@ def noise_draws(sensor: str, model: SensorModel, shape: tuple, seed: int) -> tup
     """Standard-normal float32 draws of one sensor's bias random walk and white noise.
 
     Returns ``(steps, noise)``, each of ``shape`` (T, N, 3), or (0, N, 3) when that error is off;
-    ``steps[0]`` is zeroed (``w(0) = 0``). Streams ``rng(seed, "imu", sensor, "bias_rw" | "noise")``.
+    ``steps[0]`` is zeroed (``w(0) = 0``). Streams seeded ``derive_seed(seed, "imu", sensor,
+    "bias_rw" | "noise")``, drawn by the compiled ziggurat of :mod:`maggen.imu._normal` (3.5× faster
+    than numpy's generator; the same N(0, 1) distribution, a different sequence).
     """
     empty = np.zeros((0, *shape[1:]), dtype=np.float32)
     steps = noise = empty
     if getattr(model, f"{sensor}_bias_rw") > 0:
-        steps = rng(seed, "imu", sensor, "bias_rw").standard_normal(shape, dtype=np.float32)
+        steps = standard_normal(derive_seed(seed, "imu", sensor, "bias_rw"), shape, np.float32)
         steps[0] = 0.0
     if getattr(model, f"{sensor}_noise") > 0:
-        noise = rng(seed, "imu", sensor, "noise").standard_normal(shape, dtype=np.float32)
+        noise = standard_normal(derive_seed(seed, "imu", sensor, "noise"), shape, np.float32)
     return steps, noise
 
 

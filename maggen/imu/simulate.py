@@ -1,6 +1,7 @@
 """``simulate``: raw accelerometer, gyroscope and magnetometer streams of body-worn IMUs."""
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -151,3 +152,17 @@ def _check_rotations(ortho: np.ndarray, source: str) -> None:
         raise InputError(
             f"rotation at frame {f}, IMU {k} is not orthonormal with det +1 "
             f"(max(|RᵀR − I|, |det R − 1|) = {ortho[f, k]:.2e}, tolerance {ROTATION_TOL:g})", source)
+
+
+def warm_up() -> None:
+    """Load the simulator's numba kernels (from numba's cache, or compiled) once per process, so
+    the first sequence of a worker does not pay for it: :func:`simulate` on 8 frames of one IMU
+    with the method's noise, float32 and float64 output. Cheap after the first call."""
+    _warm_up_once()
+
+
+@functools.cache
+def _warm_up_once() -> None:
+    R = np.broadcast_to(np.eye(3), (8, 1, 3, 3))
+    for dtype in (np.float32, np.float64):
+        simulate(R, np.zeros((8, 1, 3)), np.ones((8, 1, 3)), 100.0, SensorModel(), 0, dtype=dtype)

@@ -91,6 +91,35 @@ def source_from_dict(d, where: str, src: str | None):
     return cls(**kw)
 
 
+_FIELD_NAMES: dict[type, tuple[str, ...]] = {}
+
+
+def _field_names(cls) -> tuple[str, ...]:
+    names = _FIELD_NAMES.get(cls)
+    if names is None:
+        names = _FIELD_NAMES[cls] = tuple(f.name for f in dataclasses.fields(cls))
+    return names
+
+
+def scene_to_raw_dict(scene) -> dict:
+    """:func:`scene_to_dict` with the dataclasses' tuples left as tuples (no copy into lists):
+    what the JSON-based compact writer takes (it writes tuples as lists, floats with ``repr``),
+    without walking the floor grid's thousands of numbers in Python."""
+    w = scene.walkable
+    e = scene.earth
+    return {
+        "maggen_scene": FORMAT_VERSION,
+        "name": scene.name,
+        "preset": scene.preset,
+        "seed": scene.seed,
+        "room": {"size": scene.room.size},
+        "earth": {"magnitude_uT": float(e.magnitude_uT), "inclination_deg": float(e.inclination_deg),
+                  "declination_deg": float(e.declination_deg)},
+        "walkable": {"x": w.x, "z": w.z, "keepouts": w.keepouts, "body_height": float(w.body_height)},
+        "sources": [{"kind": s.kind, **{n: getattr(s, n) for n in _field_names(type(s))}} for s in scene.sources],
+    }
+
+
 def scene_to_dict(scene) -> dict:
     w = scene.walkable
     return {

@@ -122,3 +122,45 @@ def add_segments(px, py, pz, a, b, cur, bx, by, bz):
             bx[i] += f * cx
             by[i] += f * cy
             bz[i] += f * cz
+
+
+@nb.njit(cache=True, fastmath=True, error_model="numpy", nogil=True)
+def add_dipoles_f32(px, py, pz, cen, mom, bx, by, bz, block=32):
+    """:func:`add_dipoles` in float32 arithmetic: 3× the pairs per second (8-wide vectors, the
+    fast reciprocal square root); relative error a few 1e-6 of the field instead of ~1e-15 (see
+    ``FieldEngine(dipole_precision="float32")``).
+
+    ``px, py, pz`` (N,) and ``cen``, ``mom`` are float32 (coordinates relative to a nearby
+    origin); ``bx, by, bz`` (N,) float64. Each ``block`` of sources is summed in float32 and
+    then added to the float64 field, so rounding does not grow with the number of sources.
+    """
+    n = px.shape[0]
+    k = np.float32(K_UT)
+    three = np.float32(3.0)
+    sx = np.empty(n, dtype=np.float32)
+    sy = np.empty(n, dtype=np.float32)
+    sz = np.empty(n, dtype=np.float32)
+    for j0 in range(0, cen.shape[0], block):
+        sx[:] = 0.0
+        sy[:] = 0.0
+        sz[:] = 0.0
+        for j in range(j0, min(j0 + block, cen.shape[0])):
+            cx, cy, cz = cen[j, 0], cen[j, 1], cen[j, 2]
+            mx, my, mz = mom[j, 0], mom[j, 1], mom[j, 2]
+            for i in range(n):
+                x = px[i] - cx
+                y = py[i] - cy
+                z = pz[i] - cz
+                r2 = x * x + y * y + z * z
+                if r2 > np.float32(0.0):
+                    s = np.float32(1.0) / np.sqrt(r2)
+                    inv2 = s * s
+                    inv3 = k * inv2 * s
+                    mr = three * (mx * x + my * y + mz * z) * inv2
+                    sx[i] += inv3 * (mr * x - mx)
+                    sy[i] += inv3 * (mr * y - my)
+                    sz[i] += inv3 * (mr * z - mz)
+        for i in range(n):
+            bx[i] += sx[i]
+            by[i] += sy[i]
+            bz[i] += sz[i]

@@ -8,6 +8,7 @@ magnitude (see :class:`FarFieldPolicy`).
 """
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -80,59 +81,76 @@ class FieldEngine:
     ----------
     scene : Scene
     policy : FarFieldPolicy, optional
+    dipole_precision : "float64" (default) or "float32"
+        Arithmetic of the point-dipole sum (the floor grid: most of the engine's time). float32
+        is ~3× faster and adds a relative error of a few 1e-6 of the total field (measured on
+        generated jobs: docs/scenes.md, "Performance"), far below the 1e-3 the engine
+        guarantees and below the magnetometer's noise; the coordinates are taken relative to the
+        room's centre first so that their float32 rounding stays ≤ 2.4e-7 m.
     """
 
-    def __init__(self, scene: Scene, policy: FarFieldPolicy | None = None):
+    def __init__(self, scene: Scene, policy: FarFieldPolicy | None = None, dipole_precision: str = "float64"):
+        if dipole_precision not in ("float64", "float32"):
+            raise InputError(f"dipole_precision {dipole_precision!r}: expected 'float64' or 'float32'")
         self.scene = scene
         self.policy = policy or FarFieldPolicy()
+        self.dipole_precision = dipole_precision
         self.earth = scene.earth.vector()
-        dip_c, dip_m, seg_a, seg_b, seg_i = [], [], [], [], []
-        self._finite = []
+        # One pass over the sources with scalar set-up per source (numpy calls on 3-vectors cost
+        # more than the arithmetic): a scene has a dozen sources and is built once per job.
+        dip_arrays, dip_c, dip_m, seg_a, seg_b, seg_i = [], [], [], [], [], []
+        finite = []
         for s in scene.sources:
             if isinstance(s, DipoleArray):
                 if len(s.positions):
-                    dip_c.append(np.asarray(s.positions, dtype=np.float64).reshape(-1, 3))
-                    dip_m.append(np.asarray(s.moments, dtype=np.float64).reshape(-1, 3))
+                    dip_arrays.append(s.arrays())
             elif isinstance(s, Dipole):
-                dip_c.append(np.asarray(s.position, dtype=np.float64)[None])
-                dip_m.append(world_moment(s)[None])
+                dip_c.append(s.position)
+                dip_m.append(s.moment if not any(s.orientation) else tuple(world_moment(s)))
             elif isinstance(s, LineCurrent):
                 v = s.world_vertices()
                 seg_a.append(v[:-1])
                 seg_b.append(v[1:])
                 seg_i.append(np.full(len(v) - 1, float(s.current)))
             elif isinstance(s, (Cuboid, Cylinder, Sphere, CurrentLoop)):
-                self._finite.append(s)
+                finite.append(s)
             else:  # pragma: no cover - Scene construction only admits known kinds
                 raise InputError(f"unknown source type {type(s).__name__}")
+        self._finite = finite
+        P = [p for p, _ in dip_arrays]
+        M = [m for _, m in dip_arrays]
+        if dip_c:
+            P.append(np.array(dip_c, dtype=np.float64).reshape(-1, 3))
+            M.append(np.array(dip_m, dtype=np.float64).reshape(-1, 3))
         cat = lambda xs, shape: np.ascontiguousarray(np.concatenate(xs)) if xs else np.zeros(shape)  # noqa: E731
-        self._dip_c, self._dip_m = cat(dip_c, (0, 3)), cat(dip_m, (0, 3))
+        self._dip_c, self._dip_m = cat(P, (0, 3)), cat(M, (0, 3))
+        if dipole_precision == "float32":  # coordinates relative to the room's centre: smaller roundings
+            self._origin = 0.5 * np.asarray(scene.room.size, dtype=np.float64)
+            self._dip_c32 = np.ascontiguousarray(self._dip_c - self._origin, dtype=np.float32)
+            self._dip_m32 = np.ascontiguousarray(self._dip_m, dtype=np.float32)
         self._seg_a, self._seg_b, self._seg_i = cat(seg_a, (0, 3)), cat(seg_b, (0, 3)), cat(seg_i, (0,))
-        nf = len(self._finite)
-        self._fin_c = np.zeros((nf, 3))
-        self._fin_m = np.zeros((nf, 3))
-        self._fin_s = np.zeros((nf, 3, 3))
-        self._fin_r = np.zeros(nf)
+        nf = len(finite)
         budget = self.policy.tol * self.policy.field_floor * float(np.linalg.norm(self.earth)) / max(nf, 1)
         if budget <= 0.0:  # no Earth field: fall back to 1 µT as the reference magnitude
             budget = self.policy.tol / max(nf, 1)
-        for f, s in enumerate(self._finite):
-            R = s.rotation_matrix()
-            m = R @ s.local_moment()
-            self._fin_c[f] = s.position
-            self._fin_m[f] = m
-            self._fin_s[f] = R @ s.shape_tensor() @ R.T
-            if isinstance(s, Sphere):  # exactly a dipole outside the sphere
-                self._fin_r[f] = s.extent()
-            else:
-                self._fin_r[f] = self.policy.far_radius(float(np.linalg.norm(m)), s.extent(), budget)
+        self._fin_c = np.array([s.position for s in finite], dtype=np.float64).reshape(nf, 3)
+        self._fin_R = np.array([s.rotation_matrix() for s in finite]).reshape(nf, 3, 3)
+        local_m = np.array([s.local_moment() for s in finite]).reshape(nf, 3)
+        shape = np.array([s.shape_tensor() for s in finite]).reshape(nf, 3, 3)  # local frame
+        self._fin_m = np.einsum("fij,fj->fi", self._fin_R, local_m)
+        # R q Rᵀ: the shape tensors in the world frame
+        self._fin_s = np.einsum("fik,fkl,fjl->fij", self._fin_R, shape, self._fin_R)
+        ext = np.array([s.extent() for s in finite], dtype=np.float64)
+        mom = np.sqrt(np.einsum("fi,fi->f", self._fin_m, self._fin_m))
+        self._fin_r = np.array([e if isinstance(s, Sphere)  # exactly a dipole outside the sphere
+                                else self.policy.far_radius(float(m), float(e), budget)
+                                for s, e, m in zip(finite, ext.tolist(), mom.tolist())], dtype=np.float64)
         self._fin_r2 = self._fin_r ** 2
         # per-body parameters for the vectorised closed forms (magpylib.func), local frame
-        self._fin_R = np.array([s.rotation_matrix() for s in self._finite]).reshape(nf, 3, 3)
-        self._fin_kind = np.array([_KIND_CODE[type(s)] for s in self._finite], dtype=np.int64)
+        self._fin_kind = np.array([_KIND_CODE[type(s)] for s in finite], dtype=np.int64)
         self._fin_a = np.zeros((nf, 3))  # dimension | (diameter, height) | diameter
         self._fin_b = np.zeros((nf, 3))  # polarization | current
-        for f, s in enumerate(self._finite):
+        for f, s in enumerate(finite):
             if isinstance(s, Cuboid):
                 self._fin_a[f], self._fin_b[f] = s.dimension, s.polarization
             elif isinstance(s, Cylinder):
@@ -166,7 +184,11 @@ class FieldEngine:
         px, py, pz = (np.ascontiguousarray(p[:, k]) for k in range(3))
         bx, by, bz = np.zeros(n), np.zeros(n), np.zeros(n)
         if len(self._dip_c):
-            K.add_dipoles(px, py, pz, self._dip_c, self._dip_m, bx, by, bz)
+            if self.dipole_precision == "float32":
+                q = [np.ascontiguousarray(p[:, k] - self._origin[k], dtype=np.float32) for k in range(3)]
+                K.add_dipoles_f32(*q, self._dip_c32, self._dip_m32, bx, by, bz)
+            else:
+                K.add_dipoles(px, py, pz, self._dip_c, self._dip_m, bx, by, bz)
         if len(self._seg_a):
             K.add_segments(px, py, pz, self._seg_a, self._seg_b, self._seg_i, bx, by, bz)
         near = None
@@ -227,3 +249,26 @@ def magpylib_field(scene: Scene, points) -> np.ndarray:
     if not coll.children:
         return np.broadcast_to(earth, p.shape).copy()
     return 1e6 * np.asarray(magpy.getB(coll, p)).reshape(-1, 3) + earth
+
+
+def warm_up() -> None:
+    """Load everything the field engine needs on its first call, once per process: the numba
+    kernels (from numba's cache, or compiled; the first numba call of a process also loads
+    numba's own registries, ~0.4 s), magpylib's closed forms (importing magpylib costs
+    ~0.1–0.3 s) and the compact scene writer's kernel. Call it in a worker before its first
+    job (or before timing), so that job does not pay for it. Cheap after the first call."""
+    _warm_up_once()
+
+
+@functools.cache
+def _warm_up_once() -> None:
+    srcs = (Cuboid(position=(0.0, 0.0, 0.0)), Cylinder(position=(1.0, 0.0, 0.0)), Sphere(position=(2.0, 0.0, 0.0)),
+            CurrentLoop(position=(3.0, 0.0, 0.0)), Dipole(position=(4.0, 0.0, 0.0)),
+            DipoleArray.from_arrays(np.array([[5.0, 0.0, 0.0]]), np.array([[1.0, 0.0, 0.0]])),
+            LineCurrent(vertices=((0.0, 1.0, 0.0), (1.0, 1.0, 0.0))))
+    scene = Scene(sources=srcs)
+    scene.to_yaml(compact=True)  # the floor grid's compiled writer
+    # one point near each finite body (closed forms) and one far from all (expansions)
+    P = np.array([[0.0, 0.03, 0.0], [1.0, 0.03, 0.0], [2.0, 0.03, 0.0], [3.0, 0.03, 0.0], [0.0, 9.0, 0.0]])
+    for precision in ("float64", "float32"):
+        FieldEngine(scene, dipole_precision=precision).B(P)

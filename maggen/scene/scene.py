@@ -51,12 +51,11 @@ class Scene:
         """The scene file's text; ``compact=True`` gives one flow-style line per top-level key
         (about 100x faster to write, what shards store in their ``scene`` attribute). Both read
         back with :meth:`from_yaml` as the same scene."""
-        d = _io.scene_to_dict(self)
         if compact:
-            from ._compact_yaml import dump_compact
+            from ._compact_yaml import dump_compact_scene
 
-            return dump_compact(d)
-        return _io.dump_yaml(d)
+            return dump_compact_scene(_io.scene_to_raw_dict(self), self.sources)
+        return _io.dump_yaml(_io.scene_to_dict(self))
 
     @classmethod
     def from_yaml(cls, text: str, source: str | None = "<scene text>") -> "Scene":

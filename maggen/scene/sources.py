@@ -7,6 +7,7 @@ local -> world, as in magpylib); shape parameters and polarisations are given in
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import ClassVar
 
@@ -26,6 +27,27 @@ def _rotation(rotvec) -> "object":
     return Rotation.from_matrix(exp_so3(np.asarray(rotvec, dtype=np.float64)))
 
 
+def rotation_of(rotvec) -> np.ndarray:
+    """(3, 3) rotation matrix of one rotation vector (rad): :func:`maggen.rotations.exp_so3` in
+    scalar arithmetic (a numpy call per matrix cost ~20 µs, more than the rest of a source's
+    set-up); equal to it to round-off."""
+    x, y, z = (float(c) for c in rotvec)
+    th2 = x * x + y * y + z * z
+    if th2 == 0.0:
+        return np.eye(3)
+    if th2 < 1e-8:  # |v| < 1e-4 rad: Taylor series, as exp_so3
+        a, b = 1.0 - th2 / 6.0, 0.5 - th2 / 24.0
+    else:
+        th = math.sqrt(th2)
+        a, b = math.sin(th) / th, (1.0 - math.cos(th)) / th2
+    # R = I + a K + b K², K = skew(v), K² = v vᵀ − |v|² I
+    return np.array([
+        [1.0 + b * (x * x - th2), b * x * y - a * z, b * x * z + a * y],
+        [b * x * y + a * z, 1.0 + b * (y * y - th2), b * y * z - a * x],
+        [b * x * z - a * y, b * y * z + a * x, 1.0 + b * (z * z - th2)],
+    ])
+
+
 @dataclass(frozen=True)
 class _Placed:
     position: Vec3 = _ZERO
@@ -34,7 +56,7 @@ class _Placed:
 
     def rotation_matrix(self) -> np.ndarray:
         """(3, 3) local -> world rotation."""
-        return exp_so3(np.asarray(self.orientation, dtype=np.float64))
+        return rotation_of(self.orientation)
 
 
 @dataclass(frozen=True)
@@ -59,7 +81,8 @@ class Cuboid(_Placed):
 
     def extent(self) -> float:
         """Radius (m) of the smallest centred sphere enclosing the body."""
-        return 0.5 * float(np.linalg.norm(self.dimension))
+        a, b, c = self.dimension
+        return 0.5 * math.sqrt(a * a + b * b + c * c)
 
     def local_moment(self) -> np.ndarray:
         return np.asarray(self.polarization, dtype=np.float64) * self.volume() / MU0
@@ -90,7 +113,7 @@ class Cylinder(_Placed):
         return np.diag(3.0 * m2 - m2.sum())
 
     def extent(self) -> float:
-        return 0.5 * float(np.hypot(self.diameter, self.height))
+        return 0.5 * math.hypot(self.diameter, self.height)
 
     def local_moment(self) -> np.ndarray:
         return np.asarray(self.polarization, dtype=np.float64) * self.volume() / MU0
@@ -160,6 +183,34 @@ class DipoleArray:
     moments: tuple[Vec3, ...] = ()
     name: str = ""
 
+    @classmethod
+    def from_arrays(cls, positions: np.ndarray, moments: np.ndarray, name: str = "") -> "DipoleArray":
+        """From (N, 3) float arrays (m, A·m², world frame); :meth:`arrays` then returns copies of
+        them without converting the tuples back."""
+        P = np.array(positions, dtype=np.float64).reshape(-1, 3)
+        M = np.array(moments, dtype=np.float64).reshape(-1, 3)
+        out = cls(positions=tuple(map(tuple, P.tolist())), moments=tuple(map(tuple, M.tolist())), name=name)
+        P.flags.writeable = M.flags.writeable = False
+        object.__setattr__(out, "_arrays", (P, M))
+        return out
+
+    def __getstate__(self):
+        # the arrays cache is rebuilt on demand, not pickled (it would come back writeable)
+        return {k: v for k, v in self.__dict__.items() if k != "_arrays"}
+
+    def arrays(self) -> tuple[np.ndarray, np.ndarray]:
+        """``(positions (N, 3) m, moments (N, 3) A·m²)`` float64, world frame, read-only; built
+        once per object (the engine and the scene writer both need them; converting a floor
+        grid's tuples costs ~30 µs). Not part of equality or of the scene file."""
+        c = self.__dict__.get("_arrays")
+        if c is None:
+            P = np.asarray(self.positions, dtype=np.float64).reshape(-1, 3)
+            M = np.asarray(self.moments, dtype=np.float64).reshape(-1, 3)
+            P.flags.writeable = M.flags.writeable = False
+            c = (P, M)
+            object.__setattr__(self, "_arrays", c)
+        return c
+
     def to_magpylib(self):
         import magpylib as magpy
 
@@ -178,6 +229,8 @@ class LineCurrent(_Placed):
     def world_vertices(self) -> np.ndarray:
         """(K, 3) m, world frame."""
         v = np.asarray(self.vertices, dtype=np.float64)
+        if not any(self.orientation):  # cables of sampled scenes: already in the world frame
+            return v + np.asarray(self.position, dtype=np.float64)
         return v @ self.rotation_matrix().T + np.asarray(self.position, dtype=np.float64)
 
     def to_magpylib(self):

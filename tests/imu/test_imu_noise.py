@@ -207,3 +207,37 @@ def test_full_scale_range_saturates_each_axis():
     assert np.abs(raw.acc).max() == pytest.approx(5.0)             # 9.81 along up saturates
     assert np.abs(raw.mag).max() == pytest.approx(1300.0)
     assert SensorModel.realistic().gyr_range == pytest.approx(np.deg2rad(2000))
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+def test_compiled_normal_generator_is_standard_normal(dtype):
+    """The noise's compiled ziggurat (maggen.imu._normal) against the N(0, 1) law: moments,
+    both tails (the tail and wedge rejection paths), a KS test, independence of neighbours
+    (float32 draws share 64-bit words in pairs: lag 1 checks that too)."""
+    from scipy import stats
+
+    from maggen.imu._normal import standard_normal
+
+    n = 1_000_000
+    x = standard_normal(2024, (n,), dtype)
+    assert x.dtype == dtype
+    x = x.astype(np.float64)
+    assert abs(x.mean()) < 5 / np.sqrt(n)
+    assert x.std() == pytest.approx(1.0, abs=5 * np.sqrt(2 / n))
+    assert abs(stats.skew(x)) < 5 * np.sqrt(6 / n)
+    assert abs(stats.kurtosis(x)) < 5 * np.sqrt(24 / n)
+    for c in (1.0, 2.0, 3.0, 3.6541528853610088, 4.0):     # 3.654…: the base layer's edge
+        p = 2 * stats.norm.sf(c)
+        assert np.mean(np.abs(x) > c) == pytest.approx(p, abs=5 * np.sqrt(p * (1 - p) / n))
+    assert np.mean(x > 0) == pytest.approx(0.5, abs=5 * np.sqrt(0.25 / n))
+    assert stats.kstest(x, "norm").pvalue > 1e-3
+    for lag in (1, 2):
+        assert abs(np.corrcoef(x[lag:], x[:-lag])[0, 1]) < 5 / np.sqrt(n)
+        assert abs(np.corrcoef(x[lag:] ** 2, x[:-lag] ** 2)[0, 1]) < 5 / np.sqrt(n)
+        assert abs(np.corrcoef(np.abs(x[lag:]), np.abs(x[:-lag]))[0, 1]) < 5 / np.sqrt(n)
+    y = standard_normal(2025, (n,), dtype).astype(np.float64)
+    assert abs(np.corrcoef(x, y)[0, 1]) < 5 / np.sqrt(n)
+    # same seed same values; the first draws do not depend on how many are drawn (odd counts too)
+    np.testing.assert_array_equal(standard_normal(2024, (1001,), dtype), x[:1001].astype(dtype))
+    np.testing.assert_array_equal(standard_normal(11, (50_000,), dtype)[:999], standard_normal(11, (999,), dtype))
+    assert standard_normal(7, (4, 6, 3), dtype).shape == (4, 6, 3)

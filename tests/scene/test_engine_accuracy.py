@@ -40,6 +40,22 @@ def test_agrees_with_magpylib_on_preset_scenes(seed):
         assert _rel(FieldEngine(s).B(P), magpylib_field(s, P)).max() < 1e-3
 
 
+@pytest.mark.parametrize("preset", ["office", "industrial"])
+def test_float32_dipoles_stay_close_to_float64(preset):
+    """The opt-in float32 dipole sum: a few 1e-6 of the total field from the float64 engine on
+    room points, corners and points near every source; still within 1e-3 of magpylib."""
+    from maggen.scene import sample_scene
+
+    s = sample_scene(preset, 2)
+    P = _test_points(s, np.random.default_rng(4), 3000)
+    B64 = FieldEngine(s).B(P)
+    B32 = FieldEngine(s, dipole_precision="float32").B(P)
+    assert 0 < _rel(B32, B64).max() < 1e-4
+    assert _rel(B32, magpylib_field(s, P)).max() < 1e-3
+    with pytest.raises(InputError, match="dipole_precision"):
+        FieldEngine(s, dipole_precision="float16")
+
+
 def test_no_sources_gives_exactly_the_earth_field():
     s = Scene(earth=EarthField(47.0, 61.0, 3.0))
     P = np.random.default_rng(0).uniform(-5, 5, (100, 3))
@@ -148,3 +164,25 @@ def test_leading_axes_are_kept(office):
     np.testing.assert_array_equal(B.reshape(-1, 3), eng.B(P.reshape(-1, 3)))
     with pytest.raises(InputError):
         eng.B(np.zeros((7, 6, 2)))
+
+
+def test_engine_packs_each_source_as_its_definition(mixed_scene):
+    """The engine's one-pass set-up against each source's own methods: world moments, world
+    shape tensors R q Rᵀ, dipole positions/moments (world frame)."""
+    from maggen.scene import world_moment
+    from maggen.scene.engine import warm_up
+
+    eng = FieldEngine(mixed_scene)
+    fin = eng.finite_sources
+    assert [s.kind for s in fin] == ["cuboid", "cylinder", "sphere", "current_loop"]
+    for f, s in enumerate(fin):
+        R = s.rotation_matrix()
+        np.testing.assert_allclose(eng._fin_m[f], world_moment(s), rtol=1e-13, atol=1e-15)
+        np.testing.assert_allclose(eng._fin_s[f], R @ s.shape_tensor() @ R.T, atol=1e-15)
+        np.testing.assert_allclose(eng._fin_R[f], R, atol=1e-15)
+    dip = [s for s in mixed_scene.sources if s.kind == "dipole"][0]
+    arr = [s for s in mixed_scene.sources if s.kind == "dipole_array"][0]
+    np.testing.assert_allclose(eng._dip_c, np.vstack([arr.positions, [dip.position]]))
+    np.testing.assert_allclose(eng._dip_m, np.vstack([arr.moments, [world_moment(dip)]]), rtol=1e-13)
+    warm_up()
+    warm_up()  # idempotent

@@ -77,6 +77,14 @@ def test_bench_field_smoke():
     assert r["with_floor_grid"]["elementary_sources"] > 100
 
 
+def test_bench_field_job_smoke(capsys):
+    assert main(["bench", "field", "--job", "--motions", "1", "--repeat", "1", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out)
+    assert r["frames"] > 100 and set(r["us_per_frame"]) == {"scene", "engine", "field", "imu", "scene_yaml",
+                                                            "walkable"}
+    assert r["total_us_per_frame"] == sum(r["us_per_frame"].values()) > 0
+
+
 def test_preset_stats_cli(capsys):
     assert main(["scene", "--preset", "home", "--stats", "--seeds", "2", "--json"]) == 0
     r = json.loads(capsys.readouterr().out)

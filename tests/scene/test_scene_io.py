@@ -154,3 +154,125 @@ def test_preset_typos_are_reported(tmp_path):
     p.write_text(yaml.safe_dump(d))
     with pytest.raises(InputError, match=r"typo.yaml: objects\[0\] has unknown key\(s\) \['hieght'\]"):
         sample_scene(p, 0)
+
+
+def test_sampler_directions_and_orientations_are_uniform():
+    """The sampler's unit vectors (uniform on S²) and orientations (Haar on SO(3)), drawn from
+    uniforms: moments of the distributions they must follow."""
+    from maggen.rotations import exp_so3
+    from maggen.scene._sampler import _random_rotvec, _Stream, _unit
+
+    n = 20000
+    s = _Stream(np.random.default_rng(3))
+    U = np.array([_unit(s) for _ in range(n)])
+    np.testing.assert_allclose(np.linalg.norm(U, axis=1), 1.0, atol=1e-12)
+    np.testing.assert_allclose(U.mean(0), 0.0, atol=5 * np.sqrt(1 / 3 / n))
+    np.testing.assert_allclose(U.T @ U / n, np.eye(3) / 3, atol=5 * np.sqrt(0.09 / n))
+    v = np.array([_random_rotvec(s) for _ in range(n)])
+    assert np.linalg.norm(v, axis=1).max() <= np.pi + 1e-12
+    R = exp_so3(v)
+    np.testing.assert_allclose(R.mean(0), 0.0, atol=5 * np.sqrt(1 / 3 / n))   # E[R] = 0 (Haar)
+    tr = np.trace(R, axis1=1, axis2=2)
+    assert np.mean(tr ** 2) == pytest.approx(1.0, abs=5 * np.sqrt(2 / n))     # E[tr² R] = 1 (Haar)
+    # the rotation angle has density (1 − cos θ)/π: P(θ < π/2) = (π/2 − 1)/π
+    p = (np.pi / 2 - 1) / np.pi
+    assert np.mean(np.linalg.norm(v, axis=1) < np.pi / 2) == pytest.approx(p, abs=5 * np.sqrt(p * (1 - p) / n))
+
+
+@pytest.mark.parametrize("preset", ["office", "industrial"])
+def test_sampled_parameters_stay_in_the_preset_ranges(preset):
+    from maggen.scene import load_preset
+
+    d = load_preset(preset)
+    lo_hi = lambda v: (v, v) if isinstance(v, (int, float)) else tuple(v)  # noqa: E731
+    by_name = {o["name"]: o for o in d["objects"]}
+    for seed in range(4):
+        s = sample_scene(preset, seed)
+        for k, key in ((0, "size_x"), (1, "height"), (2, "size_z")):
+            lo, hi = lo_hi(d["room"][key])
+            assert lo <= s.room.size[k] <= hi
+        counts: dict = {}
+        for src in s.sources:
+            if src.kind == "dipole_array":
+                continue
+            o = by_name[src.name]
+            counts[src.name] = counts.get(src.name, 0) + 1
+            if src.kind == "dipole":
+                lo, hi = lo_hi(o["moment"])
+                assert lo - 1e-9 <= np.linalg.norm(src.moment) <= hi + 1e-9
+            if src.kind in ("cuboid", "sphere", "cylinder"):
+                lo, hi = lo_hi(o["polarization"])
+                assert lo - 1e-12 <= np.linalg.norm(src.polarization) <= hi + 1e-12
+            if src.kind in ("current_loop", "line_current"):
+                lo, hi = lo_hi(o["current"])
+                assert lo - 1e-12 <= abs(src.current) <= hi + 1e-12
+            if src.kind != "line_current":
+                assert np.all(np.asarray(src.position) >= 0) and np.all(np.asarray(src.position) <= s.room.size)
+        for name, c in counts.items():
+            assert c <= lo_hi(by_name[name]["count"])[1]
+
+
+def test_compact_yaml_is_the_scene_dict_written_by_the_compact_writer(mixed_scene):
+    """``to_yaml(compact=True)`` writes the dataclasses' tuples directly; the text must be what
+    the compact writer makes of ``scene_to_dict`` (the documented mapping)."""
+    import yaml
+
+    from maggen.scene._compact_yaml import dump_compact
+    from maggen.scene._io import scene_to_dict
+
+    for s in [mixed_scene] + [sample_scene(p, seed) for p in PRESETS for seed in (0, 1)]:
+        text = s.to_yaml(compact=True)
+        assert text == dump_compact(scene_to_dict(s))
+        assert yaml.safe_load(text) == scene_to_dict(s)
+        assert Scene.from_yaml(text) == s
+
+
+def test_scalar_rotation_matrix_equals_exp_so3():
+    from maggen.rotations import exp_so3
+    from maggen.scene.sources import rotation_of
+
+    g = np.random.default_rng(5)
+    for scale in (0.0, 1e-9, 1e-5, 1e-4, 0.3, 2.0, np.pi):
+        v = g.normal(size=3)
+        v *= scale / np.linalg.norm(v)
+        np.testing.assert_allclose(rotation_of(v), exp_so3(v), atol=1e-15)
+
+
+def test_fixed_point_writer_is_json_of_the_floats():
+    """The floor grid's compiled writer against json.dumps (float repr) on random 4-decimal
+    arrays: signs, negative zero, 1e-4, integers, up to 1e9; other arrays are refused."""
+    import json
+
+    from maggen.scene._compact_yaml import fixed_point_json
+
+    g = np.random.default_rng(0)
+    for _ in range(500):
+        n, c = int(g.integers(0, 30)), int(g.integers(1, 5))
+        a = np.round(g.normal(0, 10.0 ** g.integers(-3, 9), (n, c)), int(g.integers(0, 5)))
+        a[g.random((n, c)) < 0.1] = 0.0
+        a[g.random((n, c)) < 0.05] = -0.0
+        a[g.random((n, c)) < 0.05] = -1e-4
+        a[g.random((n, c)) < 0.02] = 999999999.9999
+        assert fixed_point_json(a) == json.dumps(a.tolist())
+    for bad in ([[0.12345]], [[np.nan]], [[1e9]], [[np.inf]], [[1e-5]]):
+        assert fixed_point_json(np.array(bad)) is None
+    assert fixed_point_json(np.zeros((0, 3))) == "[]"
+
+
+def test_dipole_array_arrays_are_its_tuples_and_survive_pickling():
+    import pickle
+
+    from maggen.scene import DipoleArray
+
+    P = np.round(np.random.default_rng(1).normal(size=(7, 3)), 4)
+    M = np.round(np.random.default_rng(2).normal(size=(7, 3)), 3)
+    a = DipoleArray.from_arrays(P, M, name="grid")
+    b = DipoleArray(positions=tuple(map(tuple, P.tolist())), moments=tuple(map(tuple, M.tolist())), name="grid")
+    assert a == b and hash(a) == hash(b)
+    for x in (a, b, pickle.loads(pickle.dumps(a))):
+        Pa, Ma = x.arrays()
+        np.testing.assert_array_equal(Pa, P)
+        np.testing.assert_array_equal(Ma, M)
+        assert not Pa.flags.writeable
+    s = sample_scene("office", 4)
+    assert pickle.loads(pickle.dumps(s)) == s
