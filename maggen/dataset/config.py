@@ -68,6 +68,10 @@ class GenerateConfig:
         output is turned back into the world frame by the scene's declination. Default "calibrated".
       align_floor: shift AMASS-file motions vertically so the body's soles rest on the floor
         (``maggen.motion.align_to_floor``; the clip was captured on another body). Default True.
+      field_precision: accumulation of the dipole sum in the field engine
+        (``FieldEngine(dipole_precision=...)``): ``"float32"`` (3× faster; at most ~3e-5 of the
+        field next to a source, 7e-6 typical — below the float32 the field is stored in, far
+        below any magnetometer's noise; docs/scenes.md) or ``"float64"``. Default "float32".
       place_in_room: centre each motion's horizontal trajectory on the walkable area and turn it
         by a seeded random heading. Default True.
     Splits:
@@ -113,6 +117,7 @@ class GenerateConfig:
     naive_rw_deg: float = 4.0
     naive_init_deg: float = 15.0
     filter_init: str = "calibrated"
+    field_precision: str = "float32"
     place_in_room: bool = True
     align_floor: bool = True
     splits: dict = field(default_factory=lambda: {"train": 0.8, "val": 0.1, "test": 0.1})
@@ -170,6 +175,8 @@ class GenerateConfig:
             raise InputError(f"'pipeline' is {self.pipeline!r}, expected full or synthetic", src)
         if self.eskf_preset not in ("synthesis", "method", "robust"):
             raise InputError(f"'eskf_preset' is {self.eskf_preset!r}, expected synthesis, method or robust", src)
+        if self.field_precision not in ("float32", "float64"):
+            raise InputError(f"'field_precision' is {self.field_precision!r}, expected float32 or float64", src)
         if self.filter_init not in ("calibrated", "triad"):
             raise InputError(f"'filter_init' is {self.filter_init!r}, expected calibrated or triad", src)
         if self.split_mode not in ("hash", "quota"):

@@ -285,7 +285,7 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
     motion, motion_sum, body, smooth = _prepared_motion(job, cfg, timer)
     with timer("scene"):
         scene = sample_scene_cached(job.preset, job.scene_seed)
-        engine = FieldEngine(scene)
+        engine = FieldEngine(scene, dipole_precision=cfg.field_precision)
     with timer("place"):
         local_rot, trans = np.asarray(smooth.rot), np.asarray(smooth.trans)
         if cfg.place_in_room:

@@ -10,6 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from ..motion._rotkernels import rotvec_of
 from ..rotations import rot_up
 
 #: Spacing of the candidate centres tried when the walkable centre does not fit, m.
@@ -89,40 +90,14 @@ def turn_trajectory(trans: np.ndarray, centre_xz: np.ndarray, heading: float) ->
 @nb.njit(cache=True, nogil=True)
 def _turn_roots_kernel(R, c, s, out, rotvec):  # pragma: no cover - compiled
     # out[t] = R_up @ R[t] with R_up = [[c, 0, s], [0, 1, 0], [-s, 0, c]], and its rotation vector
-    # by maggen.rotations.log_so3's formulas (largest-diagonal quaternion branch, w >= 0).
-    q = np.empty(4)
+    # (maggen.rotations.log_so3's formulas, compiled).
     for t in range(R.shape[0]):
         for b in range(3):
             r0, r1, r2 = R[t, 0, b], R[t, 1, b], R[t, 2, b]
             out[t, 0, b] = c * r0 + s * r2
             out[t, 1, b] = r1
             out[t, 2, b] = c * r2 - s * r0
-        m = out[t]
-        tr = m[0, 0] + m[1, 1] + m[2, 2]
-        pick, best = 0, tr
-        if m[0, 0] > best:
-            pick, best = 1, m[0, 0]
-        if m[1, 1] > best:
-            pick, best = 2, m[1, 1]
-        if m[2, 2] > best:
-            pick = 3
-        if pick == 0:
-            q[0], q[1], q[2], q[3] = 1 + tr, m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]
-        elif pick == 1:
-            q[0], q[1], q[2], q[3] = m[2, 1] - m[1, 2], 1 + m[0, 0] - m[1, 1] - m[2, 2], m[0, 1] + m[1, 0], m[0, 2] + m[2, 0]
-        elif pick == 2:
-            q[0], q[1], q[2], q[3] = m[0, 2] - m[2, 0], m[0, 1] + m[1, 0], 1 - m[0, 0] + m[1, 1] - m[2, 2], m[1, 2] + m[2, 1]
-        else:
-            q[0], q[1], q[2], q[3] = m[1, 0] - m[0, 1], m[0, 2] + m[2, 0], m[1, 2] + m[2, 1], 1 - m[0, 0] - m[1, 1] + m[2, 2]
-        nrm = np.sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3])
-        sign = -1.0 if q[0] / nrm < 0 else 1.0
-        w, x, y, z = sign * (q[0] / nrm), sign * (q[1] / nrm), sign * (q[2] / nrm), sign * (q[3] / nrm)
-        sn = np.sqrt(x * x + y * y + z * z)
-        if sn < 1e-8:
-            k = 2.0 / (1.0 if w == 0 else w)
-        else:
-            k = 2.0 * np.arctan2(sn, w) / sn
-        rotvec[t, 0], rotvec[t, 1], rotvec[t, 2] = x * k, y * k, z * k
+        rotvec[t, 0], rotvec[t, 1], rotvec[t, 2] = rotvec_of(out[t])
 
 
 def turn_roots(root_rot: np.ndarray, heading: float) -> tuple[np.ndarray, np.ndarray]:

@@ -134,6 +134,8 @@ def manifest_entry(a: dict) -> dict:
 
 def work(job: Job, cfg: GenerateConfig, out: str) -> JobResult:
     """Run one job and write its part file. Runs in a worker (module-level: picklable)."""
+    if cfg.pipeline == "full":
+        warm_up()
     t0 = time.perf_counter()
     timer = StageTimer()
     res = JobResult(job.seq_id, job.split)
@@ -162,6 +164,16 @@ def work(job: Job, cfg: GenerateConfig, out: str) -> JobResult:
     res.stages = dict(timer.seconds)
     res.peak_mb = peak_memory_mb()
     return res
+
+
+def warm_up() -> None:
+    """Load the stages' compiled kernels and magpylib once per process (about a second in a fresh
+    worker), outside any job's timing; cheap after the first call."""
+    from ..imu import warm_up as imu_warm_up
+    from ..scene import warm_up as scene_warm_up
+
+    scene_warm_up()
+    imu_warm_up()
 
 
 def work_many(jobs: list[Job], cfg: GenerateConfig, out: str) -> list[JobResult]:

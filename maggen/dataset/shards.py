@@ -21,6 +21,7 @@ import functools
 import hashlib
 import json
 import os
+import threading
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -229,7 +230,9 @@ def write_sequence(group: h5py.Group, record: Mapping[str, np.ndarray], attrs: M
             n = int(np.prod(a.shape[1:], dtype=np.int64))
             cols.append([k.rsplit("/", 1)[-1], c, c + n, list(a.shape[1:]), _spec(k)[2]])
             c += n
-        block = np.empty((T, c), np.float32)
+        # a reused buffer: a fresh one per block cost 3-4x the copy itself (cold memory); HDF5 has
+        # copied the data when create_dataset returns
+        block = _thread_scratch().array(f"block:{name}", (T, c), np.float32)
         for k, (_, c0, c1, _, _) in zip(keys, cols):
             block[:, c0:c1] = record[k].reshape(T, -1)
         ds = group.create_dataset(name, data=block, **compression.kwargs(block.shape, name))
@@ -243,6 +246,35 @@ def write_sequence(group: h5py.Group, record: Mapping[str, np.ndarray], attrs: M
     # ~30 separate attributes of schema 1 a quarter of the write
     group.attrs[ATTRS_NAME] = json.dumps(dict(attrs), separators=(",", ":"), allow_nan=False,
                                          default=_json_default)
+
+
+class _Scratch:
+    """Named buffers reused from one sequence to the next on the write path (one set per thread).
+    Buffers above ``limit_bytes`` are not kept (a very long sequence must not pin its size)."""
+
+    def __init__(self, limit_bytes: int = 64 << 20):
+        self.limit = limit_bytes
+        self.bufs: dict[str, np.ndarray] = {}
+
+    def array(self, name: str, shape, dtype) -> np.ndarray:
+        dtype = np.dtype(dtype)
+        n = int(np.prod(shape, dtype=np.int64)) * dtype.itemsize
+        if n > self.limit:
+            return np.empty(shape, dtype)
+        buf = self.bufs.get(name)
+        if buf is None or buf.nbytes < n:
+            buf = self.bufs[name] = np.empty(n, np.uint8)
+        return buf[:n].view(dtype).reshape(shape)
+
+
+_LOCAL = threading.local()
+
+
+def _thread_scratch() -> _Scratch:
+    s = getattr(_LOCAL, "scratch", None)
+    if s is None:
+        s = _LOCAL.scratch = _Scratch()
+    return s
 
 
 def _json_default(o):
@@ -366,9 +398,13 @@ def part_is_complete(path: str | Path) -> bool:
         return False
 
 
-def read_part(path: str | Path) -> Part:
+def read_part(path: str | Path, _scratch: "_Scratch | None" = None) -> Part:
     """Read a part file written by :func:`write_part`. Raises :class:`InputError` naming the file if
-    it is not a complete part (a part under its final name always is: it was renamed into place)."""
+    it is not a complete part (a part under its final name always is: it was renamed into place).
+
+    ``_scratch`` (internal): read into these reused buffers; the record's arrays then live only
+    until the next read into the same scratch.
+    """
     path = Path(path)
     size = path.stat().st_size
     with open(path, "rb", buffering=0) as f:
@@ -381,7 +417,8 @@ def read_part(path: str | Path) -> Part:
             base = len(lead) + n
             record = {}
             for key, dtype, shape, offset in head["arrays"]:
-                arr = np.empty(shape, dtype=np.dtype(dtype))
+                arr = (np.empty(shape, np.dtype(dtype)) if _scratch is None
+                       else _scratch.array(f"part:{key}", shape, np.dtype(dtype)))
                 if base + offset + arr.nbytes > size:
                     raise ValueError(f"array {key!r} runs past the end of the file")
                 f.seek(base + offset)
@@ -410,8 +447,9 @@ def write_shard(parts: Iterable[str | Path], shard_path: str | Path, split: str 
         with h5py.File(tmp, "w", libver="latest") as dst:
             _root_attrs(dst, split)
             seqs = dst.create_group("sequences")
+            scratch = _thread_scratch()
             for p in parts:
-                part = read_part(p)
+                part = read_part(p, scratch)
                 write_sequence(seqs.create_group(part.seq_id), part.record, part.attrs, compression)
                 done.append((part.seq_id, part.attrs))
             dst.attrs["n_sequences"] = len(done)
