@@ -11,6 +11,13 @@ field with the method's sensor noise (generated here, seeded). Timed (best of ``
 
 Accuracy on the same data (mean total angle error, degrees, after 5 s) is reported for both so that a
 fast but wrong filter cannot pass.
+
+:func:`generation` times what the generator pays per sequence for fusion and labels (both
+detector variants k1 and k3, the yaw labels, the global readings, the corrector inputs and the
+disturbance truth), the fused path (:func:`maggen.fusion.fuse_variants`, compiled
+:func:`~maggen.fusion.variant_record` and :func:`~maggen.fusion.truth_record`) against the
+per-variant path the generator used before (``fuse`` per variant, the numpy label definitions),
+and checks that both give the same arrays.
 """
 from __future__ import annotations
 
@@ -19,11 +26,14 @@ import os
 import numpy as np
 
 from .._rng import rng
-from ..constants import G
-from ..fusion import DetectorParams, EskfParams, fuse_many
+from ..constants import GRAVITY, G
+from ..features import corrector_inputs_numpy
+from ..fusion import (DetectorParams, EskfParams, fuse, fuse_many, fuse_variants,
+                      truth_record, variant_record)
 from ..fusion.eskf import Eskf, run_many
+from ..fusion.labels import _truth_record_numpy, _variant_record_numpy
 from ..fusion.vqf_backend import ENU_TO_WORLD
-from ..rotations import angle_between, exp_so3, quat_to_matrix
+from ..rotations import angle_between, exp_so3, quat_to_matrix, rot_up
 from ._timing import best_of
 
 
@@ -48,8 +58,9 @@ def workload(samples: int, imus: int, seed: int = 0, rate: float = 100.0) -> dic
 
 
 def run(samples: int = 100_000, imus: int = 6, repeat: int = 3, seed: int = 0,
-        offline: bool = False) -> dict:
-    """Run the benchmark; returns a JSON-ready dict of samples/s (per core) and accuracy."""
+        offline: bool = False, generation_sequences: int = 16) -> dict:
+    """Run the benchmark; returns a JSON-ready dict of samples/s (per core) and accuracy, and the
+    generator's fusion + labels cost (:func:`generation`; skipped when ``generation_sequences`` is 0)."""
     import vqf
 
     w = workload(samples, imus, seed)
@@ -102,6 +113,8 @@ def run(samples: int = 100_000, imus: int = 6, repeat: int = 3, seed: int = 0,
         "load_average": [round(x, 2) for x in os.getloadavg()],
         "note": "one process, one thread; a shared machine makes figures noisy",
     }
+    if generation_sequences > 0:
+        out["generation"] = generation(generation_sequences, repeat, seed)
     if offline:
         def vqf_off():
             for j in range(imus):
@@ -110,3 +123,76 @@ def run(samples: int = 100_000, imus: int = 6, repeat: int = 3, seed: int = 0,
         out["samples_per_s"]["vqf_offline"] = n_total / t_off
         out["seconds"]["vqf_offline"] = t_off
     return out
+
+
+def generator_sequences(count: int = 16, seed: int = 0) -> list[dict]:
+    """The inputs of the generator's fusion stage for ``count`` procedural motions in the office
+    (``maggen.dataset.run_job`` with only the cheap "naive" variant), as the generator holds them:
+    float64 ``acc``, ``gyr``, ``mag_norm`` (T, 6, 3), ``t``, ``R_gt`` (T, 6, 3, 3), detector-joint
+    positions ``pos`` relative to the pelvis, the true field ``B`` (µT) and the Earth field ``earth``."""
+    from ..constants import DETECTOR_JOINTS
+    from ..dataset import GenerateConfig, plan_jobs, run_job
+    from ..scene import Scene
+
+    cfg = GenerateConfig(out="unused", procedural=count, scenes=("office",), seed=seed,
+                         fusion_variants=("naive",), progress=False, split="train")
+    out = []
+    for job in plan_jobs(cfg):
+        rec, attrs = run_job(job, cfg)
+        f64 = lambda k: np.asarray(rec[k], dtype=np.float64)
+        joints = f64("joints")
+        out.append({"acc": f64("acc_S"), "gyr": f64("gyr_S"), "mag_norm": f64("mag_S") / attrs["earth_field_uT"],
+                    "t": f64("t"), "R_gt": f64("R_gt"), "pos": joints[:, DETECTOR_JOINTS] - joints[:, :1],
+                    "B": f64("B_true"), "earth": Scene.from_yaml(attrs["scene"]).earth.vector()})
+    return out
+
+
+def generation(sequences: int = 16, repeat: int = 3, seed: int = 0) -> dict:
+    """Fusion + labels of the generator's ``sequences`` office sequences (:func:`generator_sequences`),
+    both variants (k1, k3) as the generator runs them (synthesis parameters, calibrated start,
+    declination turn): µs per frame of the fused path and of the per-variant path, and the largest
+    difference between their arrays."""
+    from ..fusion import heading
+
+    params = EskfParams.synthesis()
+    dets = (DetectorParams(k=1), DetectorParams(k=3))
+    seqs = generator_sequences(sequences, seed)
+    for s_ in seqs:
+        s_["to_world"] = rot_up(float(heading(s_["earth"])))
+        s_["R0"] = s_["to_world"].T @ s_["R_gt"][0]
+
+    def per_variant(s_):
+        rec = dict(_truth_record_numpy(s_["B"], s_["earth"]))
+        for v, det in zip(("k1", "k3"), dets):
+            res = fuse(s_["acc"], s_["gyr"], s_["mag_norm"], s_["t"], s_["pos"], params, det, R0=s_["R0"])
+            part = _variant_record_numpy(s_["to_world"] @ res.R, res.flags, s_["R_gt"], s_["acc"], s_["gyr"], GRAVITY)
+            part["inputs"] = corrector_inputs_numpy(part["R_err"], part["acc_G"])
+            rec.update({f"{v}/{k}": x for k, x in part.items()})
+        return rec
+
+    def fused(s_):
+        rec = dict(truth_record(s_["B"], s_["earth"]))
+        results = fuse_variants(s_["acc"], s_["gyr"], s_["mag_norm"], s_["t"], s_["pos"], params, dets,
+                                R0=s_["R0"], bias=False)
+        for v, res in zip(("k1", "k3"), results):
+            part = variant_record(res.R, res.flags, s_["R_gt"], s_["acc"], s_["gyr"], GRAVITY,
+                                  rotation=s_["to_world"], inputs=True)
+            rec.update({f"{v}/{k}": x for k, x in part.items()})
+        return rec
+
+    diff: dict = {}
+    for s_ in seqs:                                      # also compiles (cached on disk)
+        a, b = per_variant(s_), fused(s_)
+        for k in a:
+            d = float(np.nanmax(np.abs(a[k].astype(np.float64) - b[k])))
+            diff[k] = max(diff.get(k, 0.0), d)
+    t_old = t_new = np.inf
+    for _ in range(repeat):                              # interleaved, best of each
+        t_old = min(t_old, best_of(lambda: [per_variant(s_) for s_ in seqs], 1)[0])
+        t_new = min(t_new, best_of(lambda: [fused(s_) for s_ in seqs], 1)[0])
+    n = sum(len(s_["t"]) for s_ in seqs)
+    return {"frames": n, "sequences": sequences,
+            "us_per_frame": {"fused": t_new / n * 1e6, "per_variant": t_old / n * 1e6},
+            "speedup": t_old / t_new, "max_abs_diff": diff,
+            "target": "fused fusion + labels of k1 and k3 <= 5 us/frame",
+            "target_met": bool(t_new / n * 1e6 <= 5.0)}

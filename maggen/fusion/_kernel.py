@@ -17,6 +17,8 @@ from numba import njit
 
 # Below this rotation angle (rad) Exp uses the series (error < 3e-15 at the bound).
 _SERIES_MAX = 0.2
+# Samples per block of the filter loop (see run_filters).
+_BLOCK = 256
 
 
 @njit(cache=True, fastmath=True, error_model="numpy", inline="always")
@@ -131,7 +133,7 @@ def _inject_reset(R, b, P, dx, A, T, bclip):
 
 
 @njit(cache=True, fastmath=True, error_model="numpy")
-def run_filters(acc, gyr, mag, dt, keep, acc_ok, mag_scale, base, stride, tbase, count,
+def run_filters(acc, gyr, mag, dt, keep, acc_ok, mag_scale, base, stride, tbase, count, obase,
                 R_s, b_s, P_s, w_s, started_s, dip_ref, clean_s,
                 acc_var, gyr_var, bias_walk_var, mag_var, gravity, min_h2, decouple, cos_max, bclip,
                 dip_max, hold, robust, R_out, b_out, used_out):
@@ -141,10 +143,13 @@ def run_filters(acc, gyr, mag, dt, keep, acc_ok, mag_scale, base, stride, tbase,
     ----------
     acc, gyr, mag : (M, 3) float64 samples of all filters; sample k of filter f is row
         ``base[f] + k · stride[f]`` (so a group's (T, F, 3) array, flattened, is read in place).
-    acc_ok : (M,) bool; mag_scale : (M,) heading-noise multiplier, <= 0 = not used (same rows).
+    acc_ok : (M,) bool (same rows).
+    mag_scale : (M',) heading-noise multiplier, <= 0 = not used; sample k of filter f is row
+        ``obase[f] + k · stride[f]``, as are the outputs. Filters that share their inputs (several
+        detector variants of one sequence) read the same input rows and write different output rows.
     dt : (S,) s since the previous kept sample (0 at a filter's first sample and at duplicates),
         keep : (S,) bool; sample k of filter f is entry ``tbase[f] + k`` (shared by a group).
-    base, stride, tbase, count : (F,) int64; count[f] samples of filter f.
+    base, stride, tbase, count, obase : (F,) int64; count[f] samples of filter f.
     R_s (F, 3, 3), b_s (F, 3), P_s (F, 6, 6), w_s (F, 3), started_s (F,) bool, dip_ref (F,) rad,
         clean_s (F,) s: filter states (dip_ref the reference field dip, clean_s how long the
         magnetometer has passed every test).
@@ -155,8 +160,8 @@ def run_filters(acc, gyr, mag, dt, keep, acc_ok, mag_scale, base, stride, tbase,
         bclip: bias bound, rad/s; dip_max (rad, >= 4 = no dip test) and hold (s): the filter's
         own acceptance of a detector-allowed magnetometer sample; robust = 1 / mag_robust_angle
         (0 = off): heading variance × (1 + (y · robust)²).
-    R_out (M, 3, 3), b_out (M, 3), used_out (M,) bool: orientation, bias and magnetometer use
-        (same rows as the inputs).
+    R_out (M', 3, 3), b_out (M', 3) or (0, 3) (bias not wanted), used_out (M',) bool: orientation,
+        bias and magnetometer use (rows as ``mag_scale``).
     """
     A = np.empty((3, 3))
     T = np.empty((3, 3))
@@ -166,110 +171,140 @@ def run_filters(acc, gyr, mag, dt, keep, acc_ok, mag_scale, base, stride, tbase,
     K = np.empty(6)
     dx = np.empty(6)
     nf = base.shape[0]
+    want_b = b_out.shape[0] > 0
+    n_max = 0
     for f in range(nf):
-        R = R_s[f]
-        b = b_s[f]
-        P = P_s[f]
-        w = w_s[f]
-        for k_ in range(count[f]):
-            i = base[f] + k_ * stride[f]
-            ti = tbase[f] + k_
-            if not started_s[f]:
-                started_s[f] = True
-                w[0], w[1], w[2] = gyr[i, 0], gyr[i, 1], gyr[i, 2]
-                used_out[i] = False
-            elif keep[ti]:
-                h = dt[ti]
-                # ---- prediction
-                _exp((w[0] - b[0]) * h, (w[1] - b[1]) * h, (w[2] - b[2]) * h, A)
-                _rot_right(R, A, T)
-                # F P Fᵀ with F = [[Aᵀ, −h I], [0, I]]:
-                #   Pθb' = Aᵀ Pθb − h Pbb = C,   Pθθ' = Aᵀ (Pθθ A − h Pθb) − h Cᵀ + σ_ω² h² I
-                for r in range(3):          # Mt = Pθθ A − h Pθb
-                    p0, p1, p2 = P[r, 0], P[r, 1], P[r, 2]
-                    for c in range(3):
-                        Mt[r, c] = p0 * A[0, c] + p1 * A[1, c] + p2 * A[2, c] - h * P[r, 3 + c]
-                for r in range(3):          # Ct = Aᵀ Pθb − h Pbb
-                    for c in range(3):
-                        Ct[r, c] = (A[0, r] * P[0, 3 + c] + A[1, r] * P[1, 3 + c]
-                                    + A[2, r] * P[2, 3 + c] - h * P[3 + r, 3 + c])
-                qth = gyr_var * h * h
-                for r in range(3):          # Pθθ (upper triangle, mirrored)
-                    for c in range(r, 3):
-                        v = A[0, r] * Mt[0, c] + A[1, r] * Mt[1, c] + A[2, r] * Mt[2, c] - h * Ct[c, r]
-                        if r == c:
-                            v += qth
-                        P[r, c] = v
-                        P[c, r] = v
-                for r in range(3):
-                    for c in range(3):
-                        v = Ct[r, c]
-                        P[r, 3 + c] = v
-                        P[3 + c, r] = v
-                qb = bias_walk_var * h
-                P[3, 3] += qb
-                P[4, 4] += qb
-                P[5, 5] += qb
-                w[0], w[1], w[2] = gyr[i, 0], gyr[i, 1], gyr[i, 2]
-                # ---- gravity: a = Rᵀ(0, g, 0), H = [v]×
-                ax, ay, az = acc[i, 0], acc[i, 1], acc[i, 2]
-                v0, v1, v2 = gravity * R[1, 0], gravity * R[1, 1], gravity * R[1, 2]
-                if acc_ok[i] and (cos_max < -1.0 or (ax * v0 + ay * v1 + az * v2)
-                                  >= cos_max * gravity * math.sqrt(ax * ax + ay * ay + az * az)):
-                    # The rows of H = [v]× span only the plane orthogonal to v and the noise is
-                    # isotropic, so in an orthonormal basis (e1, e2, v̂) the update is exactly two
-                    # scalar updates, H_k = (e_k × v)ᵀ, residual e_k · (a − v); the v̂ one is void.
-                    inv = 1.0 / math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
-                    u0, u1, u2 = v0 * inv, v1 * inv, v2 * inv
-                    if abs(u0) < 0.9:                       # e1 = normalise(û × x̂)
-                        n = 1.0 / math.sqrt(u1 * u1 + u2 * u2)
-                        e0, e1_, e2_ = 0.0, u2 * n, -u1 * n
-                    else:                                   # e1 = normalise(û × ŷ)
-                        n = 1.0 / math.sqrt(u0 * u0 + u2 * u2)
-                        e0, e1_, e2_ = -u2 * n, 0.0, u0 * n
-                    f0 = u1 * e2_ - u2 * e1_                 # second basis vector û × e1
-                    f1 = u2 * e0 - u0 * e2_
-                    f2 = u0 * e1_ - u1 * e0
-                    r0, r1, r2 = ax - v0, ay - v1, az - v2
-                    for k in range(6):
-                        dx[k] = 0.0
-                    _scalar_update(P, e1_ * v2 - e2_ * v1, e2_ * v0 - e0 * v2, e0 * v1 - e1_ * v0,
-                                   e0 * r0 + e1_ * r1 + e2_ * r2, acc_var, U, K, dx, 0)
-                    _scalar_update(P, f1 * v2 - f2 * v1, f2 * v0 - f0 * v2, f0 * v1 - f1 * v0,
-                                   f0 * r0 + f1 * r1 + f2 * r2, acc_var, U, K, dx, 0)
-                    _inject_reset(R, b, P, dx, A, T, bclip)
-                # ---- heading from the horizontal magnetometer
-                used = False
-                if mag_scale[i] > 0.0:
-                    mx, my, mz = mag[i, 0], mag[i, 1], mag[i, 2]
-                    wx = R[0, 0] * mx + R[0, 1] * my + R[0, 2] * mz
-                    wy = R[1, 0] * mx + R[1, 1] * my + R[1, 2] * mz
-                    wz = R[2, 0] * mx + R[2, 1] * my + R[2, 2] * mz
-                    hh = wx * wx + wz * wz
-                    accept = hh > min_h2
-                    if accept and dip_max < 4.0:
-                        nm = math.sqrt(hh + wy * wy)
-                        accept = abs(math.asin(-wy / nm) - dip_ref[f]) <= dip_max
-                    if accept:
-                        clean_s[f] += h
-                    else:
-                        clean_s[f] = 0.0
-                    if accept and clean_s[f] >= hold:
-                        used = True
+        n_max = max(n_max, count[f])
+    # Blocks of _BLOCK samples: every filter runs through a block before the next block starts, so
+    # the rows of a block, shared by the filters of one sequence (its six IMUs, its detector
+    # variants), are read from the cache, not once per filter from memory. Each filter still
+    # processes its own samples in order: the numbers do not depend on the blocking.
+    for k0 in range(0, n_max, _BLOCK):
+        for f in range(nf):
+            R = R_s[f]
+            b = b_s[f]
+            P = P_s[f]
+            w = w_s[f]
+            for k_ in range(k0, min(k0 + _BLOCK, count[f])):
+                i = base[f] + k_ * stride[f]
+                o = obase[f] + k_ * stride[f]
+                ti = tbase[f] + k_
+                if not started_s[f]:
+                    started_s[f] = True
+                    w[0], w[1], w[2] = gyr[i, 0], gyr[i, 1], gyr[i, 2]
+                    used_out[o] = False
+                elif keep[ti]:
+                    h = dt[ti]
+                    # ---- prediction
+                    _exp((w[0] - b[0]) * h, (w[1] - b[1]) * h, (w[2] - b[2]) * h, A)
+                    _rot_right(R, A, T)
+                    # F P Fᵀ with F = [[Aᵀ, −h I], [0, I]]:
+                    #   Pθb' = Aᵀ Pθb − h Pbb = C,   Pθθ' = Aᵀ (Pθθ A − h Pθb) − h Cᵀ + σ_ω² h² I
+                    for r in range(3):          # Mt = Pθθ A − h Pθb
+                        p0, p1, p2 = P[r, 0], P[r, 1], P[r, 2]
+                        for c in range(3):
+                            Mt[r, c] = p0 * A[0, c] + p1 * A[1, c] + p2 * A[2, c] - h * P[r, 3 + c]
+                    for r in range(3):          # Ct = Aᵀ Pθb − h Pbb
+                        for c in range(3):
+                            Ct[r, c] = (A[0, r] * P[0, 3 + c] + A[1, r] * P[1, 3 + c]
+                                        + A[2, r] * P[2, 3 + c] - h * P[3 + r, 3 + c])
+                    qth = gyr_var * h * h
+                    for r in range(3):          # Pθθ (upper triangle, mirrored)
+                        for c in range(r, 3):
+                            v = A[0, r] * Mt[0, c] + A[1, r] * Mt[1, c] + A[2, r] * Mt[2, c] - h * Ct[c, r]
+                            if r == c:
+                                v += qth
+                            P[r, c] = v
+                            P[c, r] = v
+                    for r in range(3):
+                        for c in range(3):
+                            v = Ct[r, c]
+                            P[r, 3 + c] = v
+                            P[3 + c, r] = v
+                    qb = bias_walk_var * h
+                    P[3, 3] += qb
+                    P[4, 4] += qb
+                    P[5, 5] += qb
+                    w[0], w[1], w[2] = gyr[i, 0], gyr[i, 1], gyr[i, 2]
+                    # ---- gravity: a = Rᵀ(0, g, 0), H = [v]×
+                    ax, ay, az = acc[i, 0], acc[i, 1], acc[i, 2]
+                    v0, v1, v2 = gravity * R[1, 0], gravity * R[1, 1], gravity * R[1, 2]
+                    if acc_ok[i] and (cos_max < -1.0 or (ax * v0 + ay * v1 + az * v2)
+                                      >= cos_max * gravity * math.sqrt(ax * ax + ay * ay + az * az)):
+                        # The rows of H = [v]× span only the plane orthogonal to v and the noise is
+                        # isotropic, so in an orthonormal basis (e1, e2, v̂) the update is exactly two
+                        # scalar updates, H_k = (e_k × v)ᵀ, residual e_k · (a − v); the v̂ one is void.
+                        inv = 1.0 / math.sqrt(v0 * v0 + v1 * v1 + v2 * v2)
+                        u0, u1, u2 = v0 * inv, v1 * inv, v2 * inv
+                        if abs(u0) < 0.9:                       # e1 = normalise(û × x̂)
+                            n = 1.0 / math.sqrt(u1 * u1 + u2 * u2)
+                            e0, e1_, e2_ = 0.0, u2 * n, -u1 * n
+                        else:                                   # e1 = normalise(û × ŷ)
+                            n = 1.0 / math.sqrt(u0 * u0 + u2 * u2)
+                            e0, e1_, e2_ = -u2 * n, 0.0, u0 * n
+                        f0 = u1 * e2_ - u2 * e1_                 # second basis vector û × e1
+                        f1 = u2 * e0 - u0 * e2_
+                        f2 = u0 * e1_ - u1 * e0
+                        r0, r1, r2 = ax - v0, ay - v1, az - v2
                         for k in range(6):
                             dx[k] = 0.0
-                        yh = math.atan2(wz, wx)
-                        var = mag_scale[i] * mag_var / hh
-                        if robust > 0.0:
-                            var *= 1.0 + (yh * robust) * (yh * robust)
-                        _scalar_update(P, R[1, 0], R[1, 1], R[1, 2], yh, var, U, K, dx, decouple)
+                        _scalar_update(P, e1_ * v2 - e2_ * v1, e2_ * v0 - e0 * v2, e0 * v1 - e1_ * v0,
+                                       e0 * r0 + e1_ * r1 + e2_ * r2, acc_var, U, K, dx, 0)
+                        _scalar_update(P, f1 * v2 - f2 * v1, f2 * v0 - f0 * v2, f0 * v1 - f1 * v0,
+                                       f0 * r0 + f1 * r1 + f2 * r2, acc_var, U, K, dx, 0)
                         _inject_reset(R, b, P, dx, A, T, bclip)
+                    # ---- heading from the horizontal magnetometer
+                    used = False
+                    if mag_scale[o] > 0.0:
+                        mx, my, mz = mag[i, 0], mag[i, 1], mag[i, 2]
+                        wx = R[0, 0] * mx + R[0, 1] * my + R[0, 2] * mz
+                        wy = R[1, 0] * mx + R[1, 1] * my + R[1, 2] * mz
+                        wz = R[2, 0] * mx + R[2, 1] * my + R[2, 2] * mz
+                        hh = wx * wx + wz * wz
+                        accept = hh > min_h2
+                        if accept and dip_max < 4.0:
+                            nm = math.sqrt(hh + wy * wy)
+                            accept = abs(math.asin(-wy / nm) - dip_ref[f]) <= dip_max
+                        if accept:
+                            clean_s[f] += h
+                        else:
+                            clean_s[f] = 0.0
+                        if accept and clean_s[f] >= hold:
+                            used = True
+                            for k in range(6):
+                                dx[k] = 0.0
+                            yh = math.atan2(wz, wx)
+                            var = mag_scale[o] * mag_var / hh
+                            if robust > 0.0:
+                                var *= 1.0 + (yh * robust) * (yh * robust)
+                            _scalar_update(P, R[1, 0], R[1, 1], R[1, 2], yh, var, U, K, dx, decouple)
+                            _inject_reset(R, b, P, dx, A, T, bclip)
+                    else:
+                        clean_s[f] = 0.0
+                    used_out[o] = used
                 else:
-                    clean_s[f] = 0.0
-                used_out[i] = used
-            else:
-                used_out[i] = False
+                    used_out[o] = False
+                if want_b:
+                    for r in range(3):
+                        b_out[o, r] = b[r]
+                for r in range(3):
+                    for c in range(3):
+                        R_out[o, r, c] = R[r, c]
+
+
+@njit(cache=True, nogil=True)
+def copy_prefix(R_out, b_out, used_out, src, dst, q, stride):
+    """Rows ``src[f] + k · stride`` -> ``dst[f] + k · stride`` of the outputs for k < q[f] (the samples a
+    detector variant shares with another, see ``fuse._run_variants``); b_out may be empty (0, 3)."""
+    want_b = b_out.shape[0] > 0
+    for f in range(src.shape[0]):
+        for k in range(q[f]):
+            i = src[f] + k * stride
+            o = dst[f] + k * stride
             for r in range(3):
-                b_out[i, r] = b[r]
                 for c in range(3):
-                    R_out[i, r, c] = R[r, c]
+                    R_out[o, r, c] = R_out[i, r, c]
+            if want_b:
+                for r in range(3):
+                    b_out[o, r] = b_out[i, r]
+            used_out[o] = used_out[i]

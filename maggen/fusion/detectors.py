@@ -12,7 +12,10 @@ Everything is vectorised over frames: the detector does not depend on the filter
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
+from numba import njit
 
 from ..errors import InputError
 from .gates import mag_deviation
@@ -43,6 +46,42 @@ def nearest_imus(pos: np.ndarray, k: int) -> np.ndarray:
     return np.argsort(d, axis=-1, kind="stable")[..., :k]
 
 
+@njit(cache=True, nogil=True)
+def _neighbourhood_max(dev, pos, rest, k, out):
+    """out (T, n) <- max of dev (T, n) over each IMU's k nearest IMUs in the previous frame's pose.
+
+    Frame t's neighbourhoods come from ``pos[t − 1]`` (frame 0 from ``rest`` (n, 3)), exactly as
+    :func:`nearest_imus` on :func:`previous_pose` would choose them: the same distances
+    (``sqrt((dx² + dy²) + dz²)``, numpy's order), ties broken by IMU order, the IMU itself first.
+    One pass over the frames without the (T, 6, 6) distance and index temporaries.
+    """
+    T, n = dev.shape
+    d = np.empty((n, n))
+    for t in range(T):
+        P = rest if t == 0 else pos[t - 1]
+        for a in range(n):
+            for b in range(a + 1, n):
+                x = P[a, 0] - P[b, 0]
+                y = P[a, 1] - P[b, 1]
+                z = P[a, 2] - P[b, 2]
+                v = math.sqrt((x * x + y * y) + z * z)
+                d[a, b] = v
+                d[b, a] = v
+        for i in range(n):
+            # k − 1 passes of "nearest not yet taken" (strict <: the lower index wins a tie)
+            w = dev[t, i]
+            taken = 1 << i
+            for _ in range(k - 1):
+                best, dbest = -1, 0.0
+                for j in range(n):
+                    if not (taken >> j) & 1 and (best < 0 or d[i, j] < dbest):
+                        best, dbest = j, d[i, j]
+                taken |= 1 << best
+                if dev[t, best] > w:
+                    w = dev[t, best]
+            out[t, i] = w
+
+
 def previous_pose(neighbour_pos: np.ndarray, rest_pos: np.ndarray | None = None) -> np.ndarray:
     """Positions (T, 6, 3) the detector uses at each frame: frame t−1's, the rest pose at frame 0."""
     rest = REST_DETECTOR_POS if rest_pos is None else np.asarray(rest_pos, dtype=np.float64)
@@ -68,9 +107,10 @@ def neighbourhood_scores(dev: np.ndarray, prev_pos: np.ndarray | None, k: int, e
     else:
         if prev_pos is None:
             raise InputError(f"neighbour_pos is required for the pose-aware detector (k = {k})")
-        idx = nearest_imus(prev_pos, k)                                   # (T, 6, k)
-        worst = np.take_along_axis(dev[:, None, :], idx.reshape(len(dev), -1)[:, None, :], axis=2)
-        worst = worst.reshape(idx.shape).max(axis=-1)
+        prev_pos = np.ascontiguousarray(prev_pos, dtype=np.float64)
+        worst = np.empty_like(dev)
+        # frame t's positions are prev_pos[t]: pass them shifted by one (rest = prev_pos[0])
+        _neighbourhood_max(np.ascontiguousarray(dev), prev_pos[1:], prev_pos[0], int(k), worst)
     if np.isinf(eps):
         return np.zeros_like(worst)
     return worst / eps
@@ -98,11 +138,27 @@ def detect(mag_norm: np.ndarray, neighbour_pos: np.ndarray | None, detector: Det
     mag_norm = np.asarray(mag_norm, dtype=np.float64)
     if mag_norm.ndim != 3 or mag_norm.shape[2] != 3:
         raise InputError(f"mag_norm has shape {mag_norm.shape}, expected (T, 6, 3)")
-    n_imus = mag_norm.shape[1]
     dev = mag_deviation(mag_norm, detector, history)
-    prev = None
-    if neighbour_pos is not None and 1 < detector.k < n_imus:
-        prev = previous_pose(np.asarray(neighbour_pos, dtype=np.float64), rest_pos)
-    score = neighbourhood_scores(dev, prev, int(detector.k), float(detector.eps))
+    return flags_and_scores(dev, neighbour_pos, detector, rest_pos)
+
+
+def flags_and_scores(dev: np.ndarray, neighbour_pos: np.ndarray | None, detector: DetectorParams,
+                     rest_pos: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`detect` from precomputed deviations ``dev`` (T, 6) (``gates.mag_deviation``).
+
+    Several detectors that share ``gating`` and ``window`` share ``dev``; the neighbourhoods are
+    taken from ``neighbour_pos`` (T, 6, 3) shifted by one frame (``rest_pos`` at frame 0) without
+    building the shifted copy.
+    """
+    dev = np.ascontiguousarray(dev, dtype=np.float64)
+    k, eps = int(detector.k), float(detector.eps)
+    if neighbour_pos is not None and 1 < k < dev.shape[1]:
+        rest = REST_DETECTOR_POS if rest_pos is None else np.asarray(rest_pos, dtype=np.float64)
+        worst = np.empty_like(dev)
+        _neighbourhood_max(dev, np.ascontiguousarray(neighbour_pos, dtype=np.float64),
+                           np.ascontiguousarray(rest), k, worst)
+        score = np.zeros_like(worst) if math.isinf(eps) else worst / eps
+    else:
+        score = neighbourhood_scores(dev, None, k, eps)
     flags = (score <= 1.0) & bool(detector.use_mag)
     return flags, score

@@ -190,7 +190,7 @@ def run_many(filters: list[Eskf], preps: list[_Prepared]) -> list[tuple[np.ndarr
     R_out = np.empty((M, 3, 3))
     b_out = np.empty((M, 3))
     u_out = np.empty(M, dtype=np.bool_)
-    run_filters(acc, gyr, mag, dt, keep, ok, sc, base, stride, tbase, count,
+    run_filters(acc, gyr, mag, dt, keep, ok, sc, base, stride, tbase, count, base,
                 R_s, b_s, P_s, w_s, st_s, dip_s, cl_s, *_constants(p), R_out, b_out, u_out)
     out = []
     i = j = 0

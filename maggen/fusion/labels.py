@@ -19,6 +19,7 @@ import numpy as np
 from ..constants import LEAF_IMUS, ROOT_IMU, UP
 from ..errors import InputError
 from ..rotations import angle_between, heading_of, wrap_angle, yaw_of
+from ._labels_kernel import truth_into, variant_into
 
 #: Horizontal field strength (µT) below which a heading is undefined (reported as NaN).
 MIN_HORIZONTAL_UT = 1e-9
@@ -106,6 +107,14 @@ def disturbance_truth(B_world: np.ndarray, earth: np.ndarray) -> tuple[np.ndarra
     """
     B = np.asarray(B_world, dtype=np.float64)
     e = np.asarray(earth.vector() if hasattr(earth, "vector") else earth, dtype=np.float64)
+    _check_field(B, e)
+    F = float(np.linalg.norm(e))
+    mag_dev = np.linalg.norm(B, axis=-1) / F - 1.0
+    heading_dev = wrap_angle(heading(B) - heading(e))
+    return mag_dev, heading_dev
+
+
+def _check_field(B: np.ndarray, e: np.ndarray) -> None:
     if B.ndim < 1 or B.shape[-1] != 3:
         raise InputError(f"B_world has shape {B.shape}, expected (..., 3) µT")
     if e.shape != (3,) or not np.all(np.isfinite(e)):
@@ -113,9 +122,6 @@ def disturbance_truth(B_world: np.ndarray, earth: np.ndarray) -> tuple[np.ndarra
     F = float(np.linalg.norm(e))
     if F <= 0 or np.hypot(e[0], e[2]) < MIN_HORIZONTAL_UT:
         raise InputError(f"earth field {e.tolist()} µT has no horizontal component; heading undefined")
-    mag_dev = np.linalg.norm(B, axis=-1) / F - 1.0
-    heading_dev = wrap_angle(heading(B) - heading(e))
-    return mag_dev, heading_dev
 
 
 def _same_shape_rotations(R_err, R_gt):
@@ -127,30 +133,74 @@ def _same_shape_rotations(R_err, R_gt):
 
 
 def variant_record(R_err: np.ndarray, flags: np.ndarray, R_gt: np.ndarray, acc_S: np.ndarray,
-                   gyr_S: np.ndarray, gravity: np.ndarray | None = None) -> dict[str, np.ndarray]:
+                   gyr_S: np.ndarray, gravity: np.ndarray | None = None, *,
+                   rotation: np.ndarray | None = None, inputs: bool = False) -> dict[str, np.ndarray]:
     """The per-variant part of a sequence record (docs/architecture.md), float32 as stored.
 
     Parameters
     ----------
-    R_err : (T, 6, 3, 3) the fusion variant's orientation estimates.
+    R_err : (T, 6, 3, 3) the fusion variant's orientation estimates (world frame; with
+        ``rotation``, in the filter's frame); any leading axes (..., 6, 3, 3) without ``inputs``.
     flags : (T, 6) bool, magnetometer used.
     R_gt : (T, 6, 3, 3) true orientations.
     acc_S, gyr_S : (T, 6, 3) raw sensor-frame signals (m/s², rad/s) the filter consumed.
     gravity : (3,) m/s², world frame; default ``maggen.constants.GRAVITY``.
+    rotation : (3, 3) optional world-from-filter rotation: the record is that of
+        ``rotation @ R_err`` (the generator's declination turn, done in the same pass).
+    inputs : also return ``"inputs"`` (T, 63) float32 =
+        :func:`maggen.features.corrector_inputs` of the *stored* (float32) ``R_err`` and ``acc_G``,
+        so that a reader recomputing them from the file gets identical numbers.
 
     Returns
     -------
-    ``{"R_err", "acc_G", "gyr_G", "flags", "theta", "delta"}`` — the keys that go under ``<v>/``:
-    global readings computed with R_err (:func:`maggen.features.global_readings`), θ (T, 6) and
-    Δ (T, 5) in rad.
+    ``{"R_err", "acc_G", "gyr_G", "flags", "theta", "delta"}`` (+ ``"inputs"``) — the keys that go
+    under ``<v>/``: global readings computed with R_err (:func:`maggen.features.global_readings`),
+    θ (T, 6) and Δ (T, 5) in rad.
+
+    One compiled pass over the frames (``_labels_kernel.variant_into``; then ``corrector_inputs``
+    for ``inputs``) computing the same float64 quantities as the numpy definitions
+    (:func:`yaw_errors`, :func:`relative_yaw`, ``global_readings``), rounded to float32 once.
     """
     from ..constants import GRAVITY
-    from ..features import global_readings
+    from ..features import corrector_inputs
 
     R_err, R_gt = _same_shape_rotations(R_err, R_gt)
     flags = np.asarray(flags)
     if flags.dtype != bool or flags.shape != R_err.shape[:-2]:
         raise InputError(f"flags have shape {flags.shape} dtype {flags.dtype}, expected bool {R_err.shape[:-2]}")
+    if R_err.ndim < 3 or R_err.shape[-3] != 6:
+        raise InputError(f"R_err has shape {R_err.shape}, expected (..., 6, 3, 3)")
+    lead = R_err.shape[:-3]
+    if inputs and len(lead) != 1:
+        raise InputError(f"inputs=True needs (T, 6, 3, 3) estimates, got {R_err.shape}")
+    acc_S = np.asarray(acc_S, dtype=np.float64)
+    gyr_S = np.asarray(gyr_S, dtype=np.float64)
+    if acc_S.shape != (*lead, 6, 3) or gyr_S.shape != (*lead, 6, 3):
+        raise InputError(f"acc_S {acc_S.shape} and gyr_S {gyr_S.shape}, expected {(*lead, 6, 3)}")
+    g = np.ascontiguousarray(GRAVITY if gravity is None else gravity, dtype=np.float64).reshape(3)
+    rot = np.eye(3) if rotation is None else np.ascontiguousarray(rotation, dtype=np.float64).reshape(3, 3)
+    f32 = np.float32
+    out = {"R_err": np.empty((*lead, 6, 3, 3), f32), "acc_G": np.empty((*lead, 6, 3), f32),
+           "gyr_G": np.empty((*lead, 6, 3), f32), "flags": flags,
+           "theta": np.empty((*lead, 6), f32), "delta": np.empty((*lead, 5), f32)}
+    # the leading axes as one frame axis (views of the outputs)
+    variant_into(R_err.reshape(-1, 6, 3, 3), rot, rotation is not None, R_gt.reshape(-1, 6, 3, 3),
+                 acc_S.reshape(-1, 6, 3), gyr_S.reshape(-1, 6, 3), g, out["R_err"].reshape(-1, 6, 3, 3),
+                 out["acc_G"].reshape(-1, 6, 3), out["gyr_G"].reshape(-1, 6, 3), out["theta"].reshape(-1, 6),
+                 out["delta"].reshape(-1, 5))
+    if inputs:
+        # the stored float32 arrays, through the reader's own function: identical numbers by construction
+        out["inputs"] = corrector_inputs(out["R_err"], out["acc_G"])
+    return out
+
+
+def _variant_record_numpy(R_err, flags, R_gt, acc_S, gyr_S, gravity=None):
+    """The vectorised-numpy :func:`variant_record` (no rotation, no inputs): the tests' reference."""
+    from ..constants import GRAVITY
+    from ..features import global_readings
+
+    R_err, R_gt = _same_shape_rotations(R_err, R_gt)
+    flags = np.asarray(flags)
     acc_G, gyr_G = global_readings(R_err, acc_S, gyr_S, GRAVITY if gravity is None else gravity)
     theta = yaw_errors(R_err, R_gt)
     return {
@@ -161,7 +211,24 @@ def variant_record(R_err: np.ndarray, flags: np.ndarray, R_gt: np.ndarray, acc_S
 
 
 def truth_record(B_world: np.ndarray, earth: np.ndarray) -> dict[str, np.ndarray]:
-    """``{"B_true", "mag_dev", "heading_dev"}`` of a sequence record, float32 as stored."""
+    """``{"B_true", "mag_dev", "heading_dev"}`` of a sequence record, float32 as stored.
+
+    B_world (T, 6, 3) µT world frame (or any (..., 3)); ``earth`` as :func:`disturbance_truth`,
+    whose definitions this computes in one compiled pass (``_labels_kernel.truth_into``).
+    """
+    B = np.asarray(B_world, dtype=np.float64)
+    e = np.asarray(earth.vector() if hasattr(earth, "vector") else earth, dtype=np.float64)
+    _check_field(B, e)
+    lead = B.shape[:-1]
+    B2 = np.ascontiguousarray(B).reshape(-1, 1, 3)
+    f32 = np.float32
+    B32, dev, head = np.empty(B2.shape, f32), np.empty(B2.shape[:2], f32), np.empty(B2.shape[:2], f32)
+    truth_into(B2, float(np.linalg.norm(e)), float(heading(e)), MIN_HORIZONTAL_UT, B32, dev, head)
+    return {"B_true": B32.reshape(B.shape), "mag_dev": dev.reshape(lead), "heading_dev": head.reshape(lead)}
+
+
+def _truth_record_numpy(B_world, earth):
+    """The vectorised-numpy :func:`truth_record`: the tests' reference."""
     mag_dev, heading_dev = disturbance_truth(B_world, earth)
     return {"B_true": np.asarray(B_world, dtype=np.float32),
             "mag_dev": mag_dev.astype(np.float32), "heading_dev": heading_dev.astype(np.float32)}
