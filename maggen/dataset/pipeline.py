@@ -19,7 +19,6 @@ from .. import __version__
 from .._rng import derive_seed, rng
 from ..constants import DETECTOR_JOINTS, GRAVITY
 from ..errors import InputError
-from ..features import corrector_inputs
 from ..imu import MIN_FRAMES
 from ..rotations import log_so3, rot_up
 from .config import GenerateConfig
@@ -173,6 +172,25 @@ def _turn_up(h: float, R: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray((rot_up(h) @ rows).reshape(3, n, 3).transpose(1, 0, 2)).reshape(R.shape)
 
 
+def _fuse_eskf_variants(variants, raw, mag_norm, neighbour_pos, R_gt, earth, cfg: GenerateConfig, source: str):
+    """The ESKF variants ``k<k>`` of a sequence in one call (``maggen.fusion.fuse_variants``: the
+    shared preprocessing once, the samples the variants have in common computed once).
+
+    Returns ``({variant: (R (T, 6, 3, 3) filter frame, flags (T, 6))}, to_world (3, 3))``; the
+    estimates are turned to the world frame (``to_world @ R``, see :func:`_fuse_variant`) by
+    ``variant_record(..., rotation=to_world)``, in the same pass as the labels.
+    """
+    from .. import fusion
+
+    to_world = rot_up(float(fusion.heading(earth.vector())))
+    params = _eskf_params(cfg.eskf_preset, tuple(sorted(cfg.eskf.items())))
+    R0 = to_world.T @ R_gt[0] if cfg.filter_init == "calibrated" else None
+    dets = [fusion.DetectorParams(k=int(v[1:]), eps=cfg.detector_eps) for v in variants]
+    res = fusion.fuse_variants(raw.acc, raw.gyr, mag_norm, raw.t, neighbour_pos, params, dets,
+                               R0=R0, source=source, bias=False)
+    return {v: (r.R, r.flags) for v, r in zip(variants, res)}, to_world
+
+
 def _with_parts(smooth, local_rot, trans):
     """The resampled motion with new local rotations (and their axis-angle) and translation."""
     import dataclasses
@@ -321,20 +339,30 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
         "poses": np.asarray(smooth.poses).astype(f32),
         "trans": np.asarray(trans).astype(f32),
     }
+    eskf_variants = [v for v in cfg.fusion_variants if v not in ("naive", "vqf")]
+    fused, to_world = {}, None
+    if eskf_variants:
+        with timer("fusion"):
+            fused, to_world = _fuse_eskf_variants(eskf_variants, raw, mag_norm, neighbour_pos, R_gt, earth, cfg,
+                                                  job.seq_id)
     for v in cfg.fusion_variants:
-        with timer(f"fusion_{v}"):
-            if v == "naive":
-                R_err, _ = naive_orientations(R_gt, rate, seeds["naive"], cfg.naive_rw_deg, cfg.naive_init_deg)
-                # No detector in the naive synthesis: nothing is ever flagged as disturbed.
-                flags = np.ones((T, 6), dtype=bool)
-            else:
-                R_err, flags = _fuse_variant(v, raw, mag_norm, neighbour_pos, R_gt, earth, cfg, job.seq_id)
+        rotation = None
+        if v in fused:
+            (R_err, flags), rotation = fused[v], to_world
+        else:
+            with timer(f"fusion_{v}"):
+                if v == "naive":
+                    R_err, _ = naive_orientations(R_gt, rate, seeds["naive"], cfg.naive_rw_deg, cfg.naive_init_deg)
+                    # No detector in the naive synthesis: nothing is ever flagged as disturbed.
+                    flags = np.ones((T, 6), dtype=bool)
+                else:
+                    R_err, flags = _fuse_variant(v, raw, mag_norm, neighbour_pos, R_gt, earth, cfg, job.seq_id)
         with timer("labels"):
-            for key, value in variant_record(R_err, flags, R_gt, acc, gyr, GRAVITY).items():
+            # inputs=True: the corrector's inputs from the stored (float32) orientation and
+            # readings, so a reader recomputing them from the file gets the same numbers.
+            for key, value in variant_record(R_err, flags, R_gt, acc, gyr, GRAVITY, rotation=rotation,
+                                             inputs=True).items():
                 rec[f"{v}/{key}"] = value
-            # The corrector's inputs from the stored (float32) orientation and readings, so a
-            # reader recomputing them from the file gets the same numbers.
-            rec[f"{v}/inputs"] = corrector_inputs(rec[f"{v}/R_err"], rec[f"{v}/acc_G"])
     with timer("attrs"):
         scene_yaml = scene.to_yaml(compact=True)
         walkable_fraction = float(np.mean(scene.walkable.contains(np.asarray(trans)[:, [0, 2]])))
