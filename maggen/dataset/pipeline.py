@@ -127,8 +127,10 @@ def _eskf_params(preset: str, overrides: tuple):
         raise InputError(f"eskf: {e}", "generate config") from None
 
 
+@functools.lru_cache(maxsize=8)
 def _plain_params(params) -> dict:
-    """A parameter dataclass as JSON-safe data (infinities as the strings "inf"/"-inf")."""
+    """A parameter dataclass as JSON-safe data (infinities as the strings "inf"/"-inf"); cached per
+    (frozen, hashable) parameter set — treat the result as read-only."""
     import dataclasses
 
     def plain(v):
@@ -375,7 +377,7 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
         "rate": rate, "frames": int(T), "scene": scene_yaml, "earth_field_uT": float(F),
         "variants": list(cfg.fusion_variants), "body": cfg.body,
         "mounting": cfg.mounting if isinstance(cfg.mounting, str) else dict(cfg.mounting),
-        "eskf": _plain_params(_eskf_params(cfg.eskf_preset, tuple(sorted(cfg.eskf.items())))),
+        "eskf": dict(_plain_params(_eskf_params(cfg.eskf_preset, tuple(sorted(cfg.eskf.items()))))),
         "eskf_preset": cfg.eskf_preset, "detector_eps": float(cfg.detector_eps),
         "walkable_fraction": walkable_fraction,
         "sensor_model": cfg.sensor_model if isinstance(cfg.sensor_model, str) else dict(cfg.sensor_model),
