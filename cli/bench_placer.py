@@ -27,6 +27,8 @@ def run(args) -> int:
     print(f"placer on the {r['body']} body, {r['frames']} frames, one thread")
     print(f"  ours                 {r['frames_per_s']:12,.0f} frames/s   (target {r['target_frames_per_s']:,})")
     print(f"  ours + mounting      {r['frames_per_s_with_mounting']:12,.0f} frames/s")
+    print(f"  generator's call     {r['frames_per_s_generator_call']:12,.0f} frames/s   "
+          "(mounting, root_rot, joint_rot=False)")
     print(f"  numpy peer           {r['numpy_peer_frames_per_s']:12,.0f} frames/s   "
           f"speed-up {r['speedup_vs_numpy']:.1f}x, max |diff| {r['max_abs_diff_vs_numpy']:.1e}")
     return 0

@@ -1,5 +1,8 @@
 """Placer benchmark: frames per second of :func:`maggen.body.place`, against a plain-numpy peer.
 
+Three forms of the call are timed: plain, with the default mounting error, and as the dataset
+generator calls it (mounting error, ``root_rot=`` the turned root, ``joint_rot=False``).
+
 The peer is the textbook batched implementation (a Python loop over the 24 joints of stacked
 numpy ``matmul`` / ``einsum`` calls, as in smplx's ``batch_rigid_transform``, then LBS of the six
 sites, with SMPL's pose correctives for SMPL files); both must agree to rounding. Our kernels are
@@ -59,6 +62,10 @@ def run(n_frames: int = 20_000, repeat: int = 5, body: str = "open", seed: int =
     place(R[:10], tr[:10], 100.0, b, mounting=MountingError())  # compile / load the numba cache
     t_plain, traj = best_of(lambda: place(R, tr, 100.0, b), repeat)
     t_mount, _ = best_of(lambda: place(R, tr, 100.0, b, mounting=MountingError(), seed=seed), repeat)
+    # the dataset generator's call: turned root passed beside the rotations, joint rotations not kept
+    root = np.ascontiguousarray(R[:, 0])
+    t_gen, _ = best_of(lambda: place(R, tr, 100.0, b, mounting=MountingError(), seed=seed, root_rot=root,
+                                     joint_rot=False), repeat)
     idx, w = b.site_skin
     t_peer, (Rp, sp, jp, _) = best_of(lambda: numpy_peer(R, tr, b.rest_joints, b.site_rest, idx, w, b.site_posedirs,
                                                        b.posedir_joints), max(1, repeat // 2))
@@ -68,6 +75,7 @@ def run(n_frames: int = 20_000, repeat: int = 5, body: str = "open", seed: int =
         "body": b.name, "frames": n_frames, "threads": 1, "pose_correctives": b.site_posedirs is not None,
         "frames_per_s": n_frames / t_plain,
         "frames_per_s_with_mounting": n_frames / t_mount,
+        "frames_per_s_generator_call": n_frames / t_gen,
         "numpy_peer_frames_per_s": n_frames / t_peer,
         "speedup_vs_numpy": t_peer / t_plain,
         "max_abs_diff_vs_numpy": err,

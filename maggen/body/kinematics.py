@@ -13,55 +13,68 @@ from ..constants import SMPL_PARENTS
 from ..errors import InputError
 
 
+@nb.njit(cache=True, nogil=True, inline="always")
+def _fk_frame(local, root, rest, trans, parents, t, r, g, glob, pos):  # pragma: no cover - compiled
+    # One frame of forward kinematics into glob[g], pos[t] (g = t, or 0 for a one-frame scratch).
+    # ``root`` (T, 3, 3) replaces local[t, 0] when it has frames (a caller turning the whole motion
+    # need not copy every joint's rotation).
+    J = local.shape[1]
+    src = root[t] if root.shape[0] > 0 else local[t, 0]
+    for a in range(3):
+        pos[t, 0, a] = rest[r, 0, a] + trans[t, a]
+        for b in range(3):
+            glob[g, 0, a, b] = src[a, b]
+    for i in range(1, J):
+        p = parents[i]
+        o0 = rest[r, i, 0] - rest[r, p, 0]
+        o1 = rest[r, i, 1] - rest[r, p, 1]
+        o2 = rest[r, i, 2] - rest[r, p, 2]
+        for a in range(3):
+            g0 = glob[g, p, a, 0]
+            g1 = glob[g, p, a, 1]
+            g2 = glob[g, p, a, 2]
+            pos[t, i, a] = pos[t, p, a] + g0 * o0 + g1 * o1 + g2 * o2
+            for b in range(3):
+                glob[g, i, a, b] = g0 * local[t, i, 0, b] + g1 * local[t, i, 1, b] + g2 * local[t, i, 2, b]
+
+
 @nb.njit(cache=True, nogil=True)
 def _fk_kernel(local, rest, trans, parents, glob, pos):  # pragma: no cover - compiled
-    T, J = local.shape[0], local.shape[1]
+    no_root = np.empty((0, 3, 3))
     per_frame_rest = rest.shape[0] > 1
-    for t in range(T):
-        r = t if per_frame_rest else 0
-        for a in range(3):
-            pos[t, 0, a] = rest[r, 0, a] + trans[t, a]
-            for b in range(3):
-                glob[t, 0, a, b] = local[t, 0, a, b]
-        for i in range(1, J):
-            p = parents[i]
-            o0 = rest[r, i, 0] - rest[r, p, 0]
-            o1 = rest[r, i, 1] - rest[r, p, 1]
-            o2 = rest[r, i, 2] - rest[r, p, 2]
-            for a in range(3):
-                g0 = glob[t, p, a, 0]
-                g1 = glob[t, p, a, 1]
-                g2 = glob[t, p, a, 2]
-                pos[t, i, a] = pos[t, p, a] + g0 * o0 + g1 * o1 + g2 * o2
-                for b in range(3):
-                    glob[t, i, a, b] = g0 * local[t, i, 0, b] + g1 * local[t, i, 1, b] + g2 * local[t, i, 2, b]
+    for t in range(local.shape[0]):
+        _fk_frame(local, no_root, rest, trans, parents, t, t if per_frame_rest else 0, t, glob, pos)
+
+
+@nb.njit(cache=True, nogil=True, inline="always")
+def _skin_frame(glob, pos, rest_joints, points, idx, w, t, r, g, out):  # pragma: no cover - compiled
+    # out[t, s] = sum_k w[s, k] * (glob[g, j] @ (points[r, s] - rest_joints[j]) + pos[t, j]), j = idx[s, k]
+    S, K = points.shape[1], idx.shape[1]
+    for s in range(S):
+        x = 0.0
+        y = 0.0
+        z = 0.0
+        for k in range(K):
+            wk = w[s, k]
+            if wk == 0.0:
+                continue
+            j = idx[s, k]
+            d0 = points[r, s, 0] - rest_joints[j, 0]
+            d1 = points[r, s, 1] - rest_joints[j, 1]
+            d2 = points[r, s, 2] - rest_joints[j, 2]
+            x += wk * (glob[g, j, 0, 0] * d0 + glob[g, j, 0, 1] * d1 + glob[g, j, 0, 2] * d2 + pos[t, j, 0])
+            y += wk * (glob[g, j, 1, 0] * d0 + glob[g, j, 1, 1] * d1 + glob[g, j, 1, 2] * d2 + pos[t, j, 1])
+            z += wk * (glob[g, j, 2, 0] * d0 + glob[g, j, 2, 1] * d1 + glob[g, j, 2, 2] * d2 + pos[t, j, 2])
+        out[t, s, 0] = x
+        out[t, s, 1] = y
+        out[t, s, 2] = z
 
 
 @nb.njit(cache=True, nogil=True)
 def _skin_points_kernel(glob, pos, rest_joints, points, idx, w, out):  # pragma: no cover - compiled
-    # out[t, s] = sum_k w[s, k] * (glob[t, j] @ (points[t', s] - rest_joints[j]) + pos[t, j]), j = idx[s, k]
-    T, S, K = glob.shape[0], points.shape[1], idx.shape[1]
     per_frame = points.shape[0] > 1
-    for t in range(T):
-        r = t if per_frame else 0
-        for s in range(S):
-            x = 0.0
-            y = 0.0
-            z = 0.0
-            for k in range(K):
-                wk = w[s, k]
-                if wk == 0.0:
-                    continue
-                j = idx[s, k]
-                d0 = points[r, s, 0] - rest_joints[j, 0]
-                d1 = points[r, s, 1] - rest_joints[j, 1]
-                d2 = points[r, s, 2] - rest_joints[j, 2]
-                x += wk * (glob[t, j, 0, 0] * d0 + glob[t, j, 0, 1] * d1 + glob[t, j, 0, 2] * d2 + pos[t, j, 0])
-                y += wk * (glob[t, j, 1, 0] * d0 + glob[t, j, 1, 1] * d1 + glob[t, j, 1, 2] * d2 + pos[t, j, 1])
-                z += wk * (glob[t, j, 2, 0] * d0 + glob[t, j, 2, 1] * d1 + glob[t, j, 2, 2] * d2 + pos[t, j, 2])
-            out[t, s, 0] = x
-            out[t, s, 1] = y
-            out[t, s, 2] = z
+    for t in range(glob.shape[0]):
+        _skin_frame(glob, pos, rest_joints, points, idx, w, t, t if per_frame else 0, t, out)
 
 
 def _check_parents(parents: np.ndarray, J: int) -> np.ndarray:

@@ -13,7 +13,7 @@ import numpy as np
 
 from ..constants import IMU_NAMES, N_JOINTS
 from ..errors import InputError
-from .kinematics import forward_kinematics, skin_points
+from .kinematics import _check_parents, _fk_frame, _skin_frame
 from .model import BodyModel
 from .mounting import MountingError, mounting_knots
 from .shape import scale_trans
@@ -27,7 +27,8 @@ class Trajectory:
     pos : (T, 6, 3) float64 sensor positions, m, world frame.
     joints : (T, 24, 3) float64 joint positions, m, world frame (the pose-aware detector uses
         :data:`maggen.constants.DETECTOR_JOINTS` of them).
-    joint_rot : (T, 24, 3, 3) float64 joint-to-world (global) rotations.
+    joint_rot : (T, 24, 3, 3) float64 joint-to-world (global) rotations, or None when
+        ``place(..., joint_rot=False)`` did not keep them.
     rate : frame rate, Hz.
     """
 
@@ -58,65 +59,106 @@ class Trajectory:
                        rate=float(d["rate"]))
 
 
-@nb.njit(cache=True, nogil=True)
-def _mount_kernel(glob, orient, const, knots, u_per_frame, R_GS, pos):  # pragma: no cover - compiled
-    # Per frame: wander = uniform cubic B-spline of the knots at u = t / knot_interval; then
-    # R_GS[t, i] = glob[t, orient[i]] @ Exp(c_rot + w_rot);  pos[t, i] += glob[t, orient[i]] @ (c_pos + w_pos)
-    T, S = R_GS.shape[0], R_GS.shape[1]
+@nb.njit(cache=True, nogil=True, inline="always")
+def _mount_frame(glob, orient, const, knots, u_per_frame, t, g, E, v, R_GS, pos):  # pragma: no cover - compiled
+    # The wander = uniform cubic B-spline of the knots at u = t / knot_interval; then
+    # R_GS[t, i] = glob[g, orient[i]] @ Exp(c_rot + w_rot);  pos[t, i] += glob[g, orient[i]] @ (c_pos + w_pos)
+    S = R_GS.shape[1]
     n = knots.shape[0]
+    u = t * u_per_frame
+    k = min(int(np.floor(u)), n - 4)
+    s = u - k
+    s2 = s * s
+    s3 = s2 * s
+    b0 = (1.0 - s) ** 3 / 6.0
+    b1 = (3.0 * s3 - 6.0 * s2 + 4.0) / 6.0
+    b2 = (-3.0 * s3 + 3.0 * s2 + 3.0 * s + 1.0) / 6.0
+    b3 = s3 / 6.0
+    for i in range(S):
+        for m in range(2):
+            for a in range(3):
+                v[m, a] = const[m, i, a] + b0 * knots[k, m, i, a] + b1 * knots[k + 1, m, i, a] \
+                    + b2 * knots[k + 2, m, i, a] + b3 * knots[k + 3, m, i, a]
+        x, y, z = v[0, 0], v[0, 1], v[0, 2]
+        th2 = x * x + y * y + z * z
+        if th2 < 1e-8:  # Taylor terms, exact to double precision at these angles
+            ca = 1.0 - th2 / 6.0
+            cb = 0.5 - th2 / 24.0
+        else:
+            th = np.sqrt(th2)
+            ca = np.sin(th) / th
+            cb = (1.0 - np.cos(th)) / th2
+        E[0, 0] = 1.0 - cb * (y * y + z * z)
+        E[1, 1] = 1.0 - cb * (x * x + z * z)
+        E[2, 2] = 1.0 - cb * (x * x + y * y)
+        E[0, 1] = cb * x * y - ca * z
+        E[1, 0] = cb * x * y + ca * z
+        E[0, 2] = cb * x * z + ca * y
+        E[2, 0] = cb * x * z - ca * y
+        E[1, 2] = cb * y * z - ca * x
+        E[2, 1] = cb * y * z + ca * x
+        j = orient[i]
+        for r in range(3):
+            g0, g1, g2 = glob[g, j, r, 0], glob[g, j, r, 1], glob[g, j, r, 2]
+            pos[t, i, r] += g0 * v[1, 0] + g1 * v[1, 1] + g2 * v[1, 2]
+            for c in range(3):
+                R_GS[t, i, r, c] = g0 * E[0, c] + g1 * E[1, c] + g2 * E[2, c]
+
+
+@nb.njit(cache=True, nogil=True)
+def _place_kernel(local, flat, root, rest, trans, parents, points, idx, w, orient, const, knots, u_per_frame,
+                  glob, joints, R_GS, pos):  # pragma: no cover - compiled
+    # One pass over the frames: FK, site skinning and the sensor frames of frame t while its joint
+    # rotations are still in cache (three passes re-read the (T, 24, 3, 3) rotations from memory).
+    # Returns False if an input rotation is NaN or infinite (flat: local as (T, 216)).
+    per_frame = points.shape[0] > 1
+    mount = knots.shape[0] > 0
+    keep = glob.shape[0] > 1 or local.shape[0] == 1  # else glob is a one-frame scratch
+    rest2 = rest[0]
     E = np.empty((3, 3))
     v = np.empty((2, 3))
-    for t in range(T):
-        u = t * u_per_frame
-        k = min(int(np.floor(u)), n - 4)
-        s = u - k
-        s2 = s * s
-        s3 = s2 * s
-        b0 = (1.0 - s) ** 3 / 6.0
-        b1 = (3.0 * s3 - 6.0 * s2 + 4.0) / 6.0
-        b2 = (-3.0 * s3 + 3.0 * s2 + 3.0 * s + 1.0) / 6.0
-        b3 = s3 / 6.0
-        for i in range(S):
-            for m in range(2):
+    finite = True
+    for t in range(local.shape[0]):
+        ok = True
+        for k in range(flat.shape[1]):  # an and-reduction the compiler vectorises
+            ok &= abs(flat[t, k]) < np.inf
+        finite &= ok
+        g = t if keep else 0
+        _fk_frame(local, root, rest, trans, parents, t, 0, g, glob, joints)
+        _skin_frame(glob, joints, rest2, points, idx, w, t, t if per_frame else 0, g, pos)
+        if mount:
+            _mount_frame(glob, orient, const, knots, u_per_frame, t, g, E, v, R_GS, pos)
+        else:
+            for i in range(orient.shape[0]):
+                j = orient[i]
                 for a in range(3):
-                    v[m, a] = const[m, i, a] + b0 * knots[k, m, i, a] + b1 * knots[k + 1, m, i, a] \
-                        + b2 * knots[k + 2, m, i, a] + b3 * knots[k + 3, m, i, a]
-            x, y, z = v[0, 0], v[0, 1], v[0, 2]
-            th2 = x * x + y * y + z * z
-            if th2 < 1e-8:  # Taylor terms, exact to double precision at these angles
-                ca = 1.0 - th2 / 6.0
-                cb = 0.5 - th2 / 24.0
-            else:
-                th = np.sqrt(th2)
-                ca = np.sin(th) / th
-                cb = (1.0 - np.cos(th)) / th2
-            E[0, 0] = 1.0 - cb * (y * y + z * z)
-            E[1, 1] = 1.0 - cb * (x * x + z * z)
-            E[2, 2] = 1.0 - cb * (x * x + y * y)
-            E[0, 1] = cb * x * y - ca * z
-            E[1, 0] = cb * x * y + ca * z
-            E[0, 2] = cb * x * z + ca * y
-            E[2, 0] = cb * x * z - ca * y
-            E[1, 2] = cb * y * z - ca * x
-            E[2, 1] = cb * y * z + ca * x
-            j = orient[i]
-            for r in range(3):
-                g0, g1, g2 = glob[t, j, r, 0], glob[t, j, r, 1], glob[t, j, r, 2]
-                pos[t, i, r] += g0 * v[1, 0] + g1 * v[1, 1] + g2 * v[1, 2]
-                for c in range(3):
-                    R_GS[t, i, r, c] = g0 * E[0, c] + g1 * E[1, c] + g2 * E[2, c]
+                    for c in range(3):
+                        R_GS[t, i, a, c] = glob[g, j, a, c]
+    return finite
 
 
 def _as_arrays(local_rot, trans, src="place"):
+    # Finiteness of the rotations is checked inside the placing pass (they are read there anyway).
     R = np.ascontiguousarray(local_rot, dtype=np.float64)
     if R.ndim != 4 or R.shape[1:] != (N_JOINTS, 3, 3) or len(R) < 1:
         raise InputError(f"local rotations must be (T, 24, 3, 3), got {R.shape}", src)
     tr = np.ascontiguousarray(trans, dtype=np.float64)
     if tr.shape != (len(R), 3):
         raise InputError(f"trans must be ({len(R)}, 3), got {tr.shape}", src)
-    if not (np.all(np.isfinite(R)) and np.all(np.isfinite(tr))):
+    if not np.all(np.isfinite(tr)):
         raise InputError("rotations or translation contain NaN or inf", src)
     return R, tr
+
+
+def _root_array(root_rot, T: int, src="place") -> np.ndarray:
+    if root_rot is None:
+        return np.empty((0, 3, 3))
+    root = np.ascontiguousarray(root_rot, dtype=np.float64)
+    if root.shape != (T, 3, 3):
+        raise InputError(f"root_rot must be ({T}, 3, 3), got {root.shape}", src)
+    if not np.all(np.isfinite(root)):
+        raise InputError("root_rot contains NaN or inf", src)
+    return root
 
 
 @nb.njit(cache=True, nogil=True)
@@ -150,7 +192,8 @@ def _site_points(body: BodyModel, R: np.ndarray, pose_correctives: bool) -> np.n
 
 
 def place(local_rot, trans=None, rate=None, body: BodyModel | None = None, mounting: MountingError | None = None,
-          seed: int = 0, pose_correctives: bool = True) -> Trajectory:
+          seed: int = 0, pose_correctives: bool = True, root_rot: np.ndarray | None = None,
+          joint_rot: bool = True) -> Trajectory:
     """IMU trajectories of one sequence.
 
     Two call forms:
@@ -167,6 +210,13 @@ def place(local_rot, trans=None, rate=None, body: BodyModel | None = None, mount
         the skinned site vertex), or a :class:`MountingError` sampled with ``seed``.
     pose_correctives : apply SMPL's pose-corrective blend shapes to the sites (SMPL files with
         ``posedirs``; the open body has none), as SMPL's own forward pass does.
+    root_rot : optional (T, 3, 3) root (joint 0) rotations relative to the world, used instead of
+        ``local_rot[:, 0]``: a caller that turns a whole motion (``maggen.dataset.place_root_in_room``)
+        passes the turned root without copying the other 23 joints' rotations.
+    joint_rot : False leaves ``Trajectory.joint_rot`` None instead of storing the (T, 24, 3, 3)
+        global joint rotations (1.7 kB per frame; the dataset generator does not use them).
+
+    FK, site skinning and the sensor frames run in one compiled pass over the frames.
     """
     if hasattr(local_rot, "rot") and hasattr(local_rot, "trans"):
         motion = local_rot
@@ -180,16 +230,28 @@ def place(local_rot, trans=None, rate=None, body: BodyModel | None = None, mount
     if rate is None or not (0 < float(rate) < 1e5):
         raise InputError(f"rate must be a positive frame rate in Hz, got {rate}", "place")
     R, tr = _as_arrays(local_rot, trans)
+    T = len(R)
+    root = _root_array(root_rot, T)
     tr = scale_trans(tr, body.rest_joints[0], body.floor_y, body.trans_scale)
-
-    glob, joints = forward_kinematics(R, body.rest_joints, tr, body.parents)
+    if len(root) and body.posedir_joints is not None and 0 in body.posedir_joints:
+        R = R.copy()  # a pose feature that includes the root needs it in place (SMPL's does not)
+        R[:, 0] = root
+    rest = np.ascontiguousarray(body.rest_joints, dtype=np.float64)[None]
     idx, w = body.site_skin
-    pos = skin_points(glob, joints, body.rest_joints, _site_points(body, R, pose_correctives), idx, w)
     if mounting is None:
-        R_GS = glob[:, body.orientation_joints]
+        const, knots, u_per_frame = np.empty((2, 6, 3)), np.empty((0, 2, 6, 3)), 0.0
     else:
-        const, knots = mounting_knots(len(R), float(rate), mounting, seed)
-        R_GS = np.empty((len(R), 6, 3, 3))
-        _mount_kernel(glob, np.ascontiguousarray(body.orientation_joints), const, knots,
-                      1.0 / (float(rate) * mounting.knot_interval), R_GS, pos)
-    return Trajectory(R_GS=R_GS, pos=pos, joints=joints, joint_rot=glob, rate=float(rate))
+        const, knots = mounting_knots(T, float(rate), mounting, seed)
+        u_per_frame = 1.0 / (float(rate) * mounting.knot_interval)
+    glob = np.empty((T if joint_rot else 1, N_JOINTS, 3, 3))
+    joints = np.empty((T, N_JOINTS, 3))
+    R_GS = np.empty((T, 6, 3, 3))
+    pos = np.empty((T, 6, 3))
+    finite = _place_kernel(R, R.reshape(T, -1), root, rest, tr, _check_parents(body.parents, N_JOINTS),
+                           np.ascontiguousarray(_site_points(body, R, pose_correctives)).reshape(-1, 6, 3),
+                           np.ascontiguousarray(idx, dtype=np.int64), np.ascontiguousarray(w, dtype=np.float64),
+                           np.ascontiguousarray(body.orientation_joints, dtype=np.int64), const, knots,
+                           u_per_frame, glob, joints, R_GS, pos)
+    if not finite:
+        raise InputError("rotations or translation contain NaN or inf", "place")
+    return Trajectory(R_GS=R_GS, pos=pos, joints=joints, joint_rot=glob if joint_rot else None, rate=float(rate))

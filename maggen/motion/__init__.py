@@ -12,11 +12,11 @@ from .gaits import jog, turn_in_place, walk
 from .library import GENERATORS, KINDS, RATES, procedural_motion, procedural_motions
 from .limits import JOINT_LIMITS_DEG, joint_limit_violations
 from .skeleton import (DEFAULT_REST_JOINTS, FootGeometry, align_to_floor, default_rest_joints,
-                       sole_points)
+                       floor_offset, sole_points)
 
 __all__ = [
     "Motion", "SmoothMotion", "load_amass", "save_amass", "resample", "DEFAULT_REST_JOINTS",
-    "FootGeometry", "align_to_floor", "default_rest_joints", "sole_points",
+    "FootGeometry", "align_to_floor", "default_rest_joints", "floor_offset", "sole_points",
     "procedural_motions", "procedural_motion", "GENERATORS", "KINDS", "RATES",
     "walk", "jog", "turn_in_place", "gestures", "reach", "lift", "squat", "sit_stand", "jump",
     "JOINT_LIMITS_DEG", "joint_limit_violations",

@@ -8,8 +8,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ._rotkernels import scale_rotvecs
 
-@njit(cache=True)
+
+@njit(cache=True, nogil=True)
 def rotvec_to_quat_continuous(v):
     """(T, J, 3) rotation vectors -> (T, J, 4) unit quaternions (w, x, y, z), signs chosen so that
     consecutive samples of a joint have a non-negative dot product."""
@@ -30,28 +32,25 @@ def rotvec_to_quat_continuous(v):
     return q
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def notaknot_second_derivatives(y, h):
     """Second derivatives (n, m) at the knots of the not-a-knot cubic spline through ``y`` (n, m)
     sampled every ``h``. Uniform spacing: the not-a-knot rows fix M1 and M[n-2] directly and the
-    rest is one tridiagonal [1 4 1] system (Thomas algorithm)."""
+    rest is one tridiagonal [1 4 1] system (Thomas algorithm). The right-hand side is formed on the
+    fly and each row's loop over the m columns is branch-free, so it vectorises."""
     n, m = y.shape
     M = np.zeros((n, m))
     if n < 3:
         return M
-    d = np.empty((n, m))
     s = 6.0 / (h * h)
-    for i in range(1, n - 1):
-        for c in range(m):
-            d[i, c] = s * (y[i + 1, c] - 2.0 * y[i, c] + y[i - 1, c])
     if n == 3:
         for c in range(m):
-            v = d[1, c] / 6.0
+            v = s * (y[2, c] - 2.0 * y[1, c] + y[0, c]) / 6.0
             M[0, c], M[1, c], M[2, c] = v, v, v
         return M
     for c in range(m):
-        M[1, c] = d[1, c] / 6.0
-        M[n - 2, c] = d[n - 2, c] / 6.0
+        M[1, c] = s * (y[2, c] - 2.0 * y[1, c] + y[0, c]) / 6.0
+        M[n - 2, c] = s * (y[n - 1, c] - 2.0 * y[n - 2, c] + y[n - 3, c]) / 6.0
     k = n - 4  # unknowns M[2] .. M[n-3]
     if k > 0:
         cp = np.empty(k)
@@ -60,24 +59,32 @@ def notaknot_second_derivatives(y, h):
             i = r + 2
             denom = 4.0 - (cp[r - 1] if r > 0 else 0.0)
             cp[r] = 1.0 / denom
+            first, last = r == 0, r == k - 1
+            if first or last:
+                for c in range(m):
+                    rhs = s * (y[i + 1, c] - 2.0 * y[i, c] + y[i - 1, c])
+                    if first:
+                        rhs -= M[1, c]
+                    if last:
+                        rhs -= M[n - 2, c]
+                    prev = dp[r - 1, c] if r > 0 else 0.0
+                    dp[r, c] = (rhs - prev) / denom
+            else:
+                for c in range(m):
+                    dp[r, c] = (s * (y[i + 1, c] - 2.0 * y[i, c] + y[i - 1, c]) - dp[r - 1, c]) / denom
+        for c in range(m):
+            M[k + 1, c] = dp[k - 1, c] - 0.0
+        for r in range(k - 2, -1, -1):
+            cr = cp[r]
             for c in range(m):
-                rhs = d[i, c]
-                if r == 0:
-                    rhs -= M[1, c]
-                if r == k - 1:
-                    rhs -= M[n - 2, c]
-                prev = dp[r - 1, c] if r > 0 else 0.0
-                dp[r, c] = (rhs - prev) / denom
-        for r in range(k - 1, -1, -1):
-            for c in range(m):
-                M[r + 2, c] = dp[r, c] - (cp[r] * M[r + 3, c] if r < k - 1 else 0.0)
+                M[r + 2, c] = dp[r, c] - cr * M[r + 3, c]
     for c in range(m):
         M[0, c] = 2.0 * M[1, c] - M[2, c]
         M[n - 1, c] = 2.0 * M[n - 2, c] - M[n - 3, c]
     return M
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def eval_spline(y, M, h, t):
     """Evaluate the spline (knots ``y``, second derivatives ``M``, spacing ``h``) at times ``t``
     (n_out,) measured from the first knot; returns (n_out, m)."""
@@ -95,7 +102,7 @@ def eval_spline(y, M, h, t):
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, nogil=True)
 def quats_to_rot_and_rotvec(q):
     """(T, J, 4) non-normalised quaternions -> normalised rotation matrices (T, J, 3, 3) and
     rotation vectors (T, J, 3) (angle in [0, π])."""
@@ -125,3 +132,57 @@ def quats_to_rot_and_rotvec(q):
                 f = 2.0 * np.arctan2(s, w) / s
             v[t, j, 0], v[t, j, 1], v[t, j, 2] = x * f, y * f, z * f
     return R, v
+
+
+def eval_rotation_spline(y, M, h, t):
+    """:func:`eval_spline` of the quaternion components ``y`` (n, 4 J) and
+    :func:`quats_to_rot_and_rotvec` of the result in one pass, without the (n_out, 4 J)
+    intermediate: rotation matrices (n_out, J, 3, 3) and rotation vectors (n_out, J, 3).
+
+    The rotation angles ``2 atan2(|xyz|, w)`` are taken by numpy's vectorised ``arctan2`` between two
+    compiled passes (numba's is the scalar libm call, a quarter of the pass's time); they agree with
+    the scalar path to a few 1e-16 rad (tests/motion)."""
+    R, v, S, W = _eval_rotation_spline(y, M, h, t)
+    scale_rotvecs(v, S, W, np.arctan2(S, W))
+    return R, v
+
+
+@njit(cache=True, nogil=True)
+def _eval_rotation_spline(y, M, h, t):
+    # Rotation matrices, and per joint the unit quaternion's vector part v (w >= 0), |v| and w.
+    n = y.shape[0]
+    J = y.shape[1] // 4
+    R = np.empty((t.shape[0], J, 3, 3))
+    v = np.empty((t.shape[0], J, 3))
+    S = np.empty((t.shape[0], J))
+    W = np.empty((t.shape[0], J))
+    hh = h * h / 6.0
+    for k in range(t.shape[0]):
+        x_ = t[k] / h
+        i = min(max(int(np.floor(x_)), 0), n - 2)
+        u = x_ - i
+        a, b = 1.0 - u, u
+        ca, cb = hh * (a * a * a - a), hh * (b * b * b - b)
+        for j in range(J):
+            c = 4 * j
+            w = a * y[i, c] + b * y[i + 1, c] + ca * M[i, c] + cb * M[i + 1, c]
+            x = a * y[i, c + 1] + b * y[i + 1, c + 1] + ca * M[i, c + 1] + cb * M[i + 1, c + 1]
+            yy = a * y[i, c + 2] + b * y[i + 1, c + 2] + ca * M[i, c + 2] + cb * M[i + 1, c + 2]
+            z = a * y[i, c + 3] + b * y[i + 1, c + 3] + ca * M[i, c + 3] + cb * M[i + 1, c + 3]
+            nrm = np.sqrt(w * w + x * x + yy * yy + z * z)
+            w, x, yy, z = w / nrm, x / nrm, yy / nrm, z / nrm
+            R[k, j, 0, 0] = 1 - 2 * (yy * yy + z * z)
+            R[k, j, 0, 1] = 2 * (x * yy - w * z)
+            R[k, j, 0, 2] = 2 * (x * z + w * yy)
+            R[k, j, 1, 0] = 2 * (x * yy + w * z)
+            R[k, j, 1, 1] = 1 - 2 * (x * x + z * z)
+            R[k, j, 1, 2] = 2 * (yy * z - w * x)
+            R[k, j, 2, 0] = 2 * (x * z - w * yy)
+            R[k, j, 2, 1] = 2 * (yy * z + w * x)
+            R[k, j, 2, 2] = 1 - 2 * (x * x + yy * yy)
+            if w < 0:
+                w, x, yy, z = -w, -x, -yy, -z
+            v[k, j, 0], v[k, j, 1], v[k, j, 2] = x, yy, z
+            S[k, j] = np.sqrt(x * x + yy * yy + z * z)
+            W[k, j] = w
+    return R, v, S, W

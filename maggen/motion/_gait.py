@@ -9,11 +9,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..rotations import axis_angle_matrix, rot_up
+from ._axes import rot_axis
 from ._curves import bump, minjerk
-
-_X = np.array([1.0, 0.0, 0.0])
-
 
 @dataclass
 class Stance:
@@ -61,8 +58,8 @@ def foot_sides(rest_joints: np.ndarray, geom) -> tuple[FootSide, FootSide]:
 
 def _pose(fs: FootSide, x, z, yaw, pitch, pivot_toe):
     """Ankle position (n, 3) and foot rotation (n, 3, 3) for a flat pose pitched about heel or toe."""
-    Ry = rot_up(yaw)
-    R = Ry @ axis_angle_matrix(_X, pitch)
+    Ry = rot_axis(1, yaw)
+    R = Ry @ rot_axis(0, pitch)
     flat = np.stack([x, np.full_like(x, fs.ankle_height), z], -1)
     d = np.where(np.asarray(pivot_toe)[..., None], fs.d_toe, fs.d_heel)
     p = flat + np.einsum("nij,nj->ni", Ry, np.broadcast_to(d, flat.shape))
@@ -85,58 +82,71 @@ def foot_track(stances: list[Stance], t: np.ndarray, fs: FootSide) -> tuple[np.n
 
     Returns ankle target (T, 3) m, foot (ankle-joint) global rotation (T, 3, 3), contact (T,) bool.
     ``stances`` must be in time order, the first with ``t_on = -inf``, the last with ``t_off = inf``.
+    The foot poses of all stance frames, and the lift-off and touch-down poses of all swings, are
+    each evaluated in one call (a call per stance cost more than the arithmetic).
     """
     T = t.shape[0]
     ankle = np.zeros((T, 3))
     rot = np.zeros((T, 3, 3))
     contact = np.zeros(T, bool)
-    for j, s in enumerate(stances):
+    # stance frames: flat pose per frame (x, z, yaw) plus the roll (pitch, pivot)
+    px, pz, pyaw, ppitch = np.zeros(T), np.zeros(T), np.zeros(T), np.zeros(T)
+    ptoe = np.zeros(T, bool)
+    for s in stances:
         m = (t >= s.t_on) & (t <= s.t_off)
-        if m.any():
-            tt = t[m]
-            n = tt.size
-            pitch = np.zeros(n)
-            toe = np.zeros(n, bool)
-            dur = s.t_off - s.t_on
-            sd, od = s.strike_dur, s.off_dur
-            if np.isfinite(dur) and sd + od > dur:
-                sd, od = sd * dur / (sd + od), od * dur / (sd + od)
-            if sd > 0 and np.isfinite(s.t_on):
-                p0, ptoe = _strike_start(s)
-                k = tt < s.t_on + sd
-                pitch[k] = p0 * (1.0 - minjerk((tt[k] - s.t_on) / sd))
-                toe[k] = ptoe
-            if od > 0 and np.isfinite(s.t_off):
-                k = tt > s.t_off - od
-                pitch[k] = s.off_pitch * minjerk((tt[k] - (s.t_off - od)) / od)
-                toe[k] = True
-            ankle[m], rot[m] = _pose(fs, np.full(n, s.x), np.full(n, s.z), np.full(n, s.yaw), pitch, toe)
-            contact[m] = True
-        if j + 1 < len(stances):
-            nxt = stances[j + 1]
-            m = (t > s.t_off) & (t < nxt.t_on)
-            if m.any():
-                tau = (t[m] - s.t_off) / (nxt.t_on - s.t_off)
-                a0, r0 = _pose(fs, np.array([s.x]), np.array([s.z]), np.array([s.yaw]),
-                               np.array([s.off_pitch if s.off_dur > 0 else 0.0]), np.array([True]))
-                p1, toe1 = _strike_start(nxt)
-                if nxt.strike_dur <= 0:
-                    p1 = 0.0
-                a1, r1 = _pose(fs, np.array([nxt.x]), np.array([nxt.z]), np.array([nxt.yaw]),
-                               np.array([p1]), np.array([toe1]))
-                # lift first, travel in the middle, put down last: the foot leaves and meets the
-                # floor nearly vertically instead of scuffing it
-                sm = minjerk((tau - 0.02) / 0.9)[:, None]
-                pos = a0 + (a1 - a0) * sm
-                pos[:, 1] += s.clearance * lift_profile(tau, s.lift_rise, s.lift_fall)
-                yaw = s.yaw + (nxt.yaw - s.yaw) * sm[:, 0]
-                p0 = s.off_pitch if s.off_dur > 0 else 0.0
-                pitch = p0 + (p1 - p0) * sm[:, 0]
-                R = rot_up(yaw) @ axis_angle_matrix(_X, pitch)
-                # keep heel and toe above the floor while the pitch changes mid-swing
-                low = np.minimum(np.einsum("nij,j->ni", R, fs.d_heel)[:, 1], np.einsum("nij,j->ni", R, fs.d_toe)[:, 1])
-                pos[:, 1] = np.maximum(pos[:, 1], -low + 0.002 * bump(tau))
-                ankle[m], rot[m] = pos, R
+        if not m.any():
+            continue
+        tt = t[m]
+        n = tt.size
+        pitch = np.zeros(n)
+        toe = np.zeros(n, bool)
+        dur = s.t_off - s.t_on
+        sd, od = s.strike_dur, s.off_dur
+        if np.isfinite(dur) and sd + od > dur:
+            sd, od = sd * dur / (sd + od), od * dur / (sd + od)
+        if sd > 0 and np.isfinite(s.t_on):
+            p0, ptoe0 = _strike_start(s)
+            k = tt < s.t_on + sd
+            pitch[k] = p0 * (1.0 - minjerk((tt[k] - s.t_on) / sd))
+            toe[k] = ptoe0
+        if od > 0 and np.isfinite(s.t_off):
+            k = tt > s.t_off - od
+            pitch[k] = s.off_pitch * minjerk((tt[k] - (s.t_off - od)) / od)
+            toe[k] = True
+        px[m], pz[m], pyaw[m], ppitch[m], ptoe[m] = s.x, s.z, s.yaw, pitch, toe
+        contact[m] = True
+    if contact.any():
+        ankle[contact], rot[contact] = _pose(fs, px[contact], pz[contact], pyaw[contact], ppitch[contact],
+                                             ptoe[contact])
+    swings = [(s, nxt, (t > s.t_off) & (t < nxt.t_on)) for s, nxt in zip(stances[:-1], stances[1:])]
+    swings = [w for w in swings if w[2].any()]
+    if not swings:
+        return ankle, rot, contact
+    # lift-off pose (pushed off about the toe) and touch-down pose (strike pitch) of every swing
+    strike = [_strike_start(nxt) for _, nxt, _ in swings]
+    p1s = np.array([p if nxt.strike_dur > 0 else 0.0 for (p, _), (_, nxt, _) in zip(strike, swings)])
+    a0s, _ = _pose(fs, np.array([s.x for s, _, _ in swings]), np.array([s.z for s, _, _ in swings]),
+                   np.array([s.yaw for s, _, _ in swings]),
+                   np.array([s.off_pitch if s.off_dur > 0 else 0.0 for s, _, _ in swings]),
+                   np.ones(len(swings), bool))
+    a1s, _ = _pose(fs, np.array([nxt.x for _, nxt, _ in swings]), np.array([nxt.z for _, nxt, _ in swings]),
+                   np.array([nxt.yaw for _, nxt, _ in swings]), p1s, np.array([toe for _, toe in strike]))
+    for w, (s, nxt, m) in enumerate(swings):
+        tau = (t[m] - s.t_off) / (nxt.t_on - s.t_off)
+        a0, a1, p1 = a0s[w:w + 1], a1s[w:w + 1], p1s[w]
+        # lift first, travel in the middle, put down last: the foot leaves and meets the
+        # floor nearly vertically instead of scuffing it
+        sm = minjerk((tau - 0.02) / 0.9)[:, None]
+        pos = a0 + (a1 - a0) * sm
+        pos[:, 1] += s.clearance * lift_profile(tau, s.lift_rise, s.lift_fall)
+        yaw = s.yaw + (nxt.yaw - s.yaw) * sm[:, 0]
+        p0 = s.off_pitch if s.off_dur > 0 else 0.0
+        pitch = p0 + (p1 - p0) * sm[:, 0]
+        R = rot_axis(1, yaw) @ rot_axis(0, pitch)
+        # keep heel and toe above the floor while the pitch changes mid-swing
+        low = np.minimum(np.einsum("nij,j->ni", R, fs.d_heel)[:, 1], np.einsum("nij,j->ni", R, fs.d_toe)[:, 1])
+        pos[:, 1] = np.maximum(pos[:, 1], -low + 0.002 * bump(tau))
+        ankle[m], rot[m] = pos, R
     return ankle, rot, contact
 
 

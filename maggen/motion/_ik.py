@@ -2,8 +2,9 @@
 from __future__ import annotations
 
 import numpy as np
+from numba import njit
 
-from ..rotations import axis_angle_matrix
+from ._axes import rot_about
 
 
 def _frame(v: np.ndarray, a: np.ndarray) -> np.ndarray:
@@ -16,8 +17,43 @@ def _frame(v: np.ndarray, a: np.ndarray) -> np.ndarray:
 
 def align(v_src: np.ndarray, a_src: np.ndarray, v_dst: np.ndarray, a_dst: np.ndarray) -> np.ndarray:
     """Rotation (..., 3, 3) taking direction ``v_src`` exactly onto ``v_dst`` and the part of
-    ``a_src`` orthogonal to it onto the part of ``a_dst`` orthogonal to ``v_dst``."""
-    return _frame(v_dst, a_dst) @ np.swapaxes(_frame(v_src, a_src), -1, -2)
+    ``a_src`` orthogonal to it onto the part of ``a_dst`` orthogonal to ``v_dst``:
+    ``_frame(v_dst, a_dst) @ _frame(v_src, a_src)ᵀ``, one compiled pass over the frames."""
+    vs, as_, vd, ad = np.broadcast_arrays(*(np.asarray(x, dtype=float) for x in (v_src, a_src, v_dst, a_dst)))
+    shape = vs.shape[:-1]
+    flat = [np.ascontiguousarray(x.reshape(-1, 3)) for x in (vs, as_, vd, ad)]
+    return _align_kernel(*flat).reshape(shape + (3, 3))
+
+
+@njit(cache=True, nogil=True)
+def _frame_into(v, a, F):  # pragma: no cover - compiled
+    # _frame for one (v, a): columns e1 = v/|v|, e2 = (a ⊥ e1)/|a ⊥ e1|, e3 = e1 × e2
+    nv = np.sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2])
+    e10, e11, e12 = v[0] / nv, v[1] / nv, v[2] / nv
+    d = a[0] * e10 + a[1] * e11 + a[2] * e12
+    p0, p1, p2 = a[0] - d * e10, a[1] - d * e11, a[2] - d * e12
+    na = max(np.sqrt(p0 * p0 + p1 * p1 + p2 * p2), 1e-12)
+    e20, e21, e22 = p0 / na, p1 / na, p2 / na
+    F[0, 0], F[1, 0], F[2, 0] = e10, e11, e12
+    F[0, 1], F[1, 1], F[2, 1] = e20, e21, e22
+    F[0, 2] = e11 * e22 - e12 * e21
+    F[1, 2] = e12 * e20 - e10 * e22
+    F[2, 2] = e10 * e21 - e11 * e20
+
+
+@njit(cache=True, nogil=True)
+def _align_kernel(v_src, a_src, v_dst, a_dst):  # pragma: no cover - compiled
+    n = v_src.shape[0]
+    out = np.empty((n, 3, 3))
+    Fs = np.empty((3, 3))
+    Fd = np.empty((3, 3))
+    for t in range(n):
+        _frame_into(v_src[t], a_src[t], Fs)
+        _frame_into(v_dst[t], a_dst[t], Fd)
+        for i in range(3):
+            for j in range(3):
+                out[t, i, j] = Fd[i, 0] * Fs[j, 0] + Fd[i, 1] * Fs[j, 1] + Fd[i, 2] * Fs[j, 2]
+    return out
 
 
 def two_bone(base_pos: np.ndarray, target: np.ndarray, u1: np.ndarray, u2: np.ndarray,
@@ -64,7 +100,7 @@ def two_bone(base_pos: np.ndarray, target: np.ndarray, u1: np.ndarray, u2: np.nd
     dc = np.maximum(dc, d_min)
     k = (dc * dc - u1 @ u1 - u2 @ u2) / 2.0 - c
     theta = phi + flex_sign * np.arccos(np.clip(k / R, -1.0, 1.0))
-    R_mid = axis_angle_matrix(h, theta)
+    R_mid = rot_about(h, theta)
     v = u1 + np.einsum("tij,j->ti", R_mid, u2)
     G_base = align(v, np.broadcast_to(h, v.shape), d_vec, hinge_world)
     return G_base, R_mid, reached

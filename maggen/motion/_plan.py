@@ -13,9 +13,10 @@ import numpy as np
 from scipy.ndimage import maximum_filter1d
 
 from ..body.kinematics import forward_kinematics
-from ..rotations import axis_angle_matrix, log_so3, rot_up
 from ._curves import minjerk, smooth_excess
+from ._axes import rot_axis
 from ._ik import two_bone
+from ._rotkernels import rotvecs_of
 from .clip import Motion
 
 _X = np.array([1.0, 0.0, 0.0])
@@ -26,15 +27,15 @@ REACH_MARGIN = 0.007
 
 
 def rx(a):
-    return axis_angle_matrix(_X, np.asarray(a, float))
+    return rot_axis(0, a)
 
 
 def ry(a):
-    return rot_up(a)
+    return rot_axis(1, a)
 
 
 def rz(a):
-    return axis_angle_matrix(_Z, np.asarray(a, float))
+    return rot_axis(2, a)
 
 
 def euler(x, y, z):
@@ -112,9 +113,12 @@ def _soft_upper(x: np.ndarray, a: float, b: float) -> np.ndarray:
 
 
 def assemble(plan: Plan, rest_joints: np.ndarray, source: str, betas=None, gender: str = "neutral") -> Motion:
-    """Solve the plan's IK and return the :class:`Motion` (SMPL poses and trans for ``rest_joints``)."""
+    """Solve the plan's IK and return the :class:`Motion` (SMPL poses and trans for ``rest_joints``).
+
+    The plan is consumed: its ``local`` rotations are overwritten with the solved ones (every
+    generator builds a plan for one call; a (T, 24, 3, 3) copy cost 1.5 ms per clip)."""
     rest = np.asarray(rest_joints, float)
-    local = plan.local.copy()
+    local = plan.local
     P = _cap_pelvis(plan, rest)
     Rp = plan.pelvis_rot
     local[:, 0] = Rp
@@ -147,7 +151,7 @@ def assemble(plan: Plan, rest_joints: np.ndarray, source: str, betas=None, gende
                                      _Y, -1.0 if side == 0 else 1.0, axis, soft=0.05)
             local[:, sh] = np.swapaxes(glob[:, col], -1, -2) @ G_sh
             local[:, el] = R_el
-    poses = log_so3(local)
+    poses = rotvecs_of(np.ascontiguousarray(local))  # log_so3, compiled
     # A swinging foot keeps its planned pitch in the world while the shank swings far back or
     # forward, which can leave the ankle's range. Where the foot is well clear of the floor
     # (ankle ≥ 3 cm above its standing height, full effect from 8 cm), compress the ankle's flexion

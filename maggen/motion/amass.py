@@ -21,14 +21,19 @@ the floor for a given body with :func:`maggen.motion.align_to_floor`.
 """
 from __future__ import annotations
 
+import mmap
+import os
 import zipfile
 from pathlib import Path
 
 import numpy as np
+from numba import njit
 
 from ..constants import N_JOINTS, ZUP_TO_YUP
 from ..errors import InputError
 from ..rotations import exp_so3, log_so3
+from ._npz import ZIP_MAGICS, NpzView
+from ._rotkernels import premultiply_rotvecs
 from .clip import GENDERS, Motion
 
 FRAMERATE_KEYS = ("mocap_framerate", "mocap_frame_rate")
@@ -42,15 +47,23 @@ _N_BETAS_OUT = 16
 def _get(npz, key: str, src: str) -> np.ndarray:
     try:
         return npz[key]
+    except zipfile.BadZipFile as e:  # truncated member, failed CRC-32
+        raise InputError(f"key '{key}' is corrupt ({e})", src) from None
+    except InputError:
+        raise
     except ValueError as e:  # object arrays need pickle, which we never allow
         raise InputError(f"key '{key}' cannot be read without pickle ({e}); expected a plain array", src) from None
 
 
-def _numeric(a: np.ndarray, key: str, src: str, shape_desc: str) -> np.ndarray:
+def _numeric(a: np.ndarray, key: str, src: str, shape_desc: str, copy: bool = True) -> np.ndarray:
+    """``a`` as float64 after the dtype and finiteness checks; ``copy=False`` may return ``a``
+    itself (a read-only view into the file) when it already is native float64."""
     if not (np.issubdtype(a.dtype, np.number) or a.dtype == bool) or np.iscomplexobj(a):
         raise InputError(f"key '{key}' has dtype {a.dtype}, expected a real number array {shape_desc}", src)
-    a = a.astype(float)
-    if not np.all(np.isfinite(a)):
+    a = a if (not copy and a.dtype == np.float64 and a.dtype.isnative) else a.astype(float)
+    # One summation finds any NaN or inf (a finite sum has none); only then count them. An
+    # overflowing sum of finite values falls through to the exact test, which passes it.
+    if not np.isfinite(np.sum(a)) and not np.all(np.isfinite(a)):
         n = int(np.size(a) - np.count_nonzero(np.isfinite(a)))
         raise InputError(f"key '{key}' contains {n} NaN or infinite value(s)", src)
     return a
@@ -71,9 +84,37 @@ def _smpl_from_layout(p: np.ndarray, hands: str) -> np.ndarray:
     return out
 
 
+@njit(cache=True, nogil=True)
+def _gather_smpl(p, lh, rh):  # pragma: no cover - compiled
+    # (N, W) float64 poses -> (N, 24, 3) SMPL joints (22 body joints, then joints 22/23 from the
+    # joints lh/rh, or zeros when lh < 0), and whether every one of the N x W values is finite.
+    n, w = p.shape
+    out = np.empty((n, N_JOINTS, 3))
+    ok = True
+    for t in range(n):
+        row_ok = True
+        for c in range(w):  # an and-reduction the compiler vectorises
+            row_ok &= abs(p[t, c]) < np.inf
+        ok &= row_ok
+        for c in range(66):
+            out[t, c // 3, c % 3] = p[t, c]
+        for a in range(3):
+            out[t, 22, a] = p[t, 3 * lh + a] if lh >= 0 else 0.0
+            out[t, 23, a] = p[t, 3 * rh + a] if lh >= 0 else 0.0
+    return out, ok
+
+
 def _read_poses(npz, keys: set[str], src: str, hands: str) -> np.ndarray:
     if "poses" in keys:
-        p = _numeric(_get(npz, "poses", src), "poses", src, "(N, 72|156|165)")
+        p = _get(npz, "poses", src)
+        if p.ndim == 2 and p.shape[1] in _HAND_JOINT and p.dtype == np.float64 and p.dtype.isnative:
+            # the common case in one pass over the file's array: gather the SMPL joints, check finiteness
+            w = p.shape[1]
+            lh, rh = (22, 23) if w == 72 else _HAND_JOINT[w] if hands == "first_finger" else (-1, -1)
+            out, finite = _gather_smpl(np.ascontiguousarray(p), lh, rh)
+            if finite:
+                return out
+        p = _numeric(p, "poses", src, "(N, 72|156|165)", copy=False)
         if p.ndim != 2 or p.shape[1] not in _HAND_JOINT:
             raise InputError(f"key 'poses' has shape {p.shape}, expected (N, 72|156|165)", src)
         return _smpl_from_layout(p, hands)
@@ -103,7 +144,7 @@ def _read_gender(a: np.ndarray, src: str) -> str:
     return g
 
 
-def load_amass(path: str | Path, *, hands: str = "first_finger") -> Motion:
+def load_amass(path: str | Path, *, hands: str = "first_finger", hasher=None) -> Motion:
     """Read and validate an AMASS-format ``.npz`` file; return a Y-up :class:`Motion`.
 
     Parameters
@@ -113,11 +154,16 @@ def load_amass(path: str | Path, *, hands: str = "first_finger") -> Motion:
         ``mocap_frame_rate`` (Hz). Z-up world, as AMASS ships it.
     hands : ``"first_finger"`` (default) fills SMPL joints 22/23 from the first joint of each hand
         block; ``"zero"`` sets them to zero. Ignored for 72-value poses.
+    hasher : optional object with ``update(buffer)`` (``hashlib.sha256()``, ``xxhash.xxh3_128()``,
+        ...), fed the whole file's bytes: the file's checksum without a second read.
+
+    The file is memory-mapped, not copied; the arrays are parsed from its bytes without copies
+    (the zip CRC-32 of each member is checked).
 
     Raises
     ------
     InputError naming the file and the key: unreadable file, missing key, wrong shape or dtype,
-    NaN/inf, fewer than two frames, frame rate not in (0, 2000] Hz, unknown gender.
+    NaN/inf, corrupt member, fewer than two frames, frame rate not in (0, 2000] Hz, unknown gender.
     """
     if hands not in ("first_finger", "zero"):
         raise InputError(f"hands={hands!r}, expected 'first_finger' or 'zero'", "load_amass")
@@ -126,11 +172,29 @@ def load_amass(path: str | Path, *, hands: str = "first_finger") -> Motion:
     if not path.is_file():
         raise InputError("no such file", src)
     try:
-        npz = np.load(path, allow_pickle=False)
+        fh = open(path, "rb")
+    except OSError as e:
+        raise InputError(f"not a readable .npz archive ({type(e).__name__}: {e})", src) from None
+    with fh:
+        try:
+            # A map, not a read: the page cache is not copied, and only the pages read are touched.
+            data = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) if os.fstat(fh.fileno()).st_size else b""
+        except (OSError, ValueError) as e:
+            raise InputError(f"not a readable .npz archive ({type(e).__name__}: {e})", src) from None
+        if hasher is not None:
+            hasher.update(data)
+        return _motion_from_npz(data, fh, src, path.name, hands)
+
+
+def _motion_from_npz(data, fh, src: str, name: str, hands: str) -> Motion:
+    if data[:6] == b"\x93NUMPY":
+        raise InputError("is a single .npy array, expected an AMASS .npz archive", src)
+    if data[:4] not in ZIP_MAGICS:
+        raise InputError("not a readable .npz archive (not a zip file; pickled data are never loaded)", src)
+    try:
+        npz = NpzView(data, fh)
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as e:
         raise InputError(f"not a readable .npz archive ({type(e).__name__}: {e})", src) from None
-    if not isinstance(npz, np.lib.npyio.NpzFile):
-        raise InputError("is a single .npy array, expected an AMASS .npz archive", src)
     with npz:
         keys = set(npz.files)
         poses = _read_poses(npz, keys, src, hands)
@@ -159,8 +223,8 @@ def load_amass(path: str | Path, *, hands: str = "first_finger") -> Motion:
         if not (0.0 < rate <= MAX_FRAMERATE):
             raise InputError(f"key '{rkey}' is {rate:g} Hz, expected a frame rate in (0, {MAX_FRAMERATE:g}] Hz", src)
     M = ZUP_TO_YUP
-    poses[:, 0] = log_so3(M @ exp_so3(poses[:, 0]))
-    return Motion(poses=poses, trans=trans @ M.T, betas=betas, gender=gender, rate=rate, source=path.name)
+    poses[:, 0] = premultiply_rotvecs(M, np.ascontiguousarray(poses[:, 0]))  # log(M @ exp(root))
+    return Motion(poses=poses, trans=trans @ M.T, betas=betas, gender=gender, rate=rate, source=name)
 
 
 def save_amass(motion: Motion, path: str | Path) -> None:

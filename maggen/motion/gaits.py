@@ -8,6 +8,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.ndimage import gaussian_filter1d, minimum_filter1d
 
 from ..errors import InputError
@@ -54,15 +55,23 @@ def _speed_profile(path: Path2D, t: np.ndarray, v0: float, t_start: float, t_sto
     vmax = np.maximum(minimum_filter1d(vmax, 2 * w + 1, mode="nearest"), min(v0, 0.25))
     env = envelope(t, t_start, t_stop, min(1.0, 0.4 * (t_stop - t_start)))
     dt = np.diff(t, prepend=t[0])
-    s = np.zeros_like(t)
+    s = _integrate_speed(env, dt, np.ascontiguousarray(path.s, dtype=float), np.ascontiguousarray(vmax, dtype=float))
+    return np.minimum(s, path.length)
+
+
+@njit(cache=True, nogil=True)
+def _integrate_speed(env, dt, path_s, vmax):  # pragma: no cover - compiled
+    # Arc length walked: the speed follows env * vmax(s) through a first-order lag (0.25 s), which
+    # keeps it smooth; sequential, as the speed limit depends on where the walker already is.
+    s = np.zeros_like(dt)
     cur = 0.0
     vs = 0.0
-    for k in range(t.size):
-        target = env[k] * float(np.interp(cur, path.s, vmax))
-        vs += (target - vs) * min(1.0, dt[k] / 0.25)  # first-order lag keeps the speed smooth
+    for k in range(dt.size):
+        target = env[k] * np.interp(cur, path_s, vmax)
+        vs += (target - vs) * min(1.0, dt[k] / 0.25)
         cur += vs * dt[k]
         s[k] = cur
-    return np.minimum(s, path.length)
+    return s
 
 
 def locomotion(t: np.ndarray, rate: float, c: np.ndarray, psi: np.ndarray, bouts: list, g: GaitParams,

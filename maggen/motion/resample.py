@@ -94,10 +94,9 @@ def resample(motion: Motion, rate: float = 100.0, *, cutoff_hz: float | None = N
 
     if method == "fast":
         yq = np.ascontiguousarray(q.reshape(n, -1))
-        qs = _fs.eval_spline(yq, _fs.notaknot_second_derivatives(yq, h), h, t_out).reshape(n_out, -1, 4)
+        rot, poses = _fs.eval_rotation_spline(yq, _fs.notaknot_second_derivatives(yq, h), h, t_out)
         yt = np.ascontiguousarray(trans, dtype=float)
         ts = _fs.eval_spline(yt, _fs.notaknot_second_derivatives(yt, h), h, t_out)
-        rot, poses = _fs.quats_to_rot_and_rotvec(qs)
     else:
         t_in = np.arange(n) * h
         qs = CubicSpline(t_in, q.reshape(n, -1), axis=0)(t_out).reshape(n_out, -1, 4)

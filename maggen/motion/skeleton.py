@@ -10,9 +10,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 
 from ..body.kinematics import forward_kinematics
+from ..constants import SMPL_PARENTS
 from ..rotations import exp_so3
+from ._rotkernels import exp_into
 from .clip import Motion
 
 # Left side (+x) and midline; the right side mirrors x.
@@ -116,13 +119,82 @@ def sole_points(motion: Motion, rest_joints: np.ndarray | None = None,
     return geom.sole_points(glob, joints, rest)
 
 
+#: The leg chains from the pelvis to the toes, parents first: all the sole points need.
+_LEG_CHAIN = np.array([0, 1, 2, 4, 5, 7, 8, 10, 11], dtype=np.int64)
+
+
+@njit(cache=True, nogil=True)
+def _lowest_sole_y(poses, trans, rest, parents, chain, step, sole_joint, sole_offset):  # pragma: no cover - compiled
+    # Height of the lowest sole point of frames 0, step, 2 step, ...: forward kinematics of the leg
+    # chains only (axis-angle in, no (T, 24, 3, 3) intermediate), then y of each sole point, which
+    # moves rigidly with its joint: joints[j, 1] + glob[j, 1, :] @ sole_offset[s].
+    n = (poses.shape[0] + step - 1) // step
+    out = np.empty(n)
+    glob = np.zeros((24, 3, 3))
+    pos = np.zeros((24, 3))
+    E = np.empty((3, 3))
+    for f in range(n):
+        t = f * step
+        for c in range(chain.shape[0]):
+            i = chain[c]
+            exp_into(poses[t, i, 0], poses[t, i, 1], poses[t, i, 2], E)
+            if c == 0:
+                for a in range(3):
+                    pos[i, a] = rest[i, a] + trans[t, a]
+                    for b in range(3):
+                        glob[i, a, b] = E[a, b]
+                continue
+            p = parents[i]
+            o0 = rest[i, 0] - rest[p, 0]
+            o1 = rest[i, 1] - rest[p, 1]
+            o2 = rest[i, 2] - rest[p, 2]
+            for a in range(3):
+                g0, g1, g2 = glob[p, a, 0], glob[p, a, 1], glob[p, a, 2]
+                pos[i, a] = pos[p, a] + g0 * o0 + g1 * o1 + g2 * o2
+                for b in range(3):
+                    glob[i, a, b] = g0 * E[0, b] + g1 * E[1, b] + g2 * E[2, b]
+        low = np.inf
+        for s in range(sole_joint.shape[0]):
+            j = sole_joint[s]
+            y = pos[j, 1] + glob[j, 1, 0] * sole_offset[s, 0] + glob[j, 1, 1] * sole_offset[s, 1] \
+                + glob[j, 1, 2] * sole_offset[s, 2]
+            low = min(low, y)
+        out[f] = low
+    return out
+
+
+def floor_offset(motion: Motion, rest_joints: np.ndarray | None = None, floor_y: float | None = None,
+                 quantile: float = 0.01, max_frames: int | None = None) -> float:
+    """Vertical shift, m, that puts the soles of ``rest_joints`` (default skeleton if None; rest-pose
+    floor at ``floor_y``, see :class:`FootGeometry`) on the world floor y = 0: minus the
+    ``quantile`` (default 1 %) of the lowest sole point's height over the frames.
+
+    max_frames : estimate it on every k-th frame only, ``k = max(1, T // max_frames)`` (the
+        generator uses ~500: the offset is a constant per clip). None uses every frame.
+
+    Equals ``-np.quantile(sole_points(motion, ...)[..., 1].min(axis=1), quantile)`` to round-off,
+    computed by forward kinematics of the leg chains only, straight from the axis-angle poses.
+    """
+    rest = DEFAULT_REST_JOINTS if rest_joints is None else np.asarray(rest_joints, dtype=float)
+    geom = FootGeometry.from_rest(rest, floor_y)
+    T = motion.n_frames
+    step = 1 if max_frames is None else max(1, T // int(max_frames))
+    sole_joint = np.array([FootGeometry.HEEL_JOINTS[0], FootGeometry.TOE_JOINTS[0],
+                           FootGeometry.HEEL_JOINTS[1], FootGeometry.TOE_JOINTS[1]], dtype=np.int64)
+    sole = np.stack([geom.heel[0], geom.toe[0], geom.heel[1], geom.toe[1]])
+    low = _lowest_sole_y(np.ascontiguousarray(motion.poses, dtype=np.float64),
+                         np.ascontiguousarray(motion.trans, dtype=np.float64), np.ascontiguousarray(rest),
+                         SMPL_PARENTS.astype(np.int64), _LEG_CHAIN, step, sole_joint,
+                         np.ascontiguousarray(sole - rest[sole_joint]))
+    return -float(np.quantile(low, quantile))
+
+
 def align_to_floor(motion: Motion, rest_joints: np.ndarray | None = None, floor_y: float | None = None,
                    quantile: float = 0.01) -> Motion:
     """A copy of ``motion`` shifted vertically so the soles of ``rest_joints`` rest on y = 0:
     the ``quantile`` (default 1 %) of the lowest sole point over the clip is put at the floor.
     Use it for AMASS clips driving a body other than the one they were captured with."""
-    low = sole_points(motion, rest_joints, floor_y)[..., 1].min(axis=1)
-    dy = -float(np.quantile(low, quantile))
+    dy = floor_offset(motion, rest_joints, floor_y, quantile)
     trans = motion.trans.copy()
     trans[:, 1] += dy
     return Motion(poses=motion.poses.copy(), trans=trans, betas=motion.betas.copy(), gender=motion.gender,

@@ -165,3 +165,41 @@ def test_bad_placer_input_raises(body):
         place(R, tr, 100.0, "open")
     with pytest.raises(InputError, match="rot_rms"):
         MountingError(rot_rms=-1.0)
+
+
+def test_root_rot_replaces_the_root_without_copying_the_motion(body):
+    """place(..., root_rot=R0') = place on the rotations with R0' in place of the root, exactly;
+    joint_rot=False changes nothing but the kept joint rotations."""
+    R, tr = random_motion(200, seed=5)
+    turned = rot_up(0.9) @ R[:, 0]
+    R2 = R.copy()
+    R2[:, 0] = turned
+    m = MountingError()
+    a = place(R, tr, 100.0, body, mounting=m, seed=2, root_rot=turned)
+    b = place(R2, tr, 100.0, body, mounting=m, seed=2)
+    c = place(R, tr, 100.0, body, mounting=m, seed=2, root_rot=turned, joint_rot=False)
+    for k in ("R_GS", "pos", "joints", "joint_rot"):
+        np.testing.assert_array_equal(getattr(a, k), getattr(b, k))
+    for k in ("R_GS", "pos", "joints"):
+        np.testing.assert_array_equal(getattr(c, k), getattr(b, k))
+    assert c.joint_rot is None
+    bad = turned.copy()
+    bad[7, 1, 1] = np.inf
+    with pytest.raises(InputError, match="root_rot"):
+        place(R, tr, 100.0, body, root_rot=bad)
+    with pytest.raises(InputError, match="root_rot"):
+        place(R, tr, 100.0, body, root_rot=turned[:5])
+
+
+def test_fused_placer_equals_fk_then_skinning(body):
+    """The one-pass placer = forward_kinematics, then skin_points, then the joint frames."""
+    from maggen.body import skin_points
+
+    R, tr = random_motion(120, seed=6)
+    traj = place(R, tr, 100.0, body)
+    glob, joints = forward_kinematics(R, body.rest_joints, tr)
+    idx, w = body.site_skin
+    np.testing.assert_array_equal(traj.joint_rot, glob)
+    np.testing.assert_array_equal(traj.joints, joints)
+    np.testing.assert_array_equal(traj.pos, skin_points(glob, joints, body.rest_joints, body.site_rest, idx, w))
+    np.testing.assert_array_equal(traj.R_GS, glob[:, IMU_ORIENTATION_JOINTS])

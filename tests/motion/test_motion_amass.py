@@ -172,3 +172,56 @@ def test_unreadable_files(tmp_path):
     np.save(single, np.zeros(3))
     with pytest.raises(InputError, match="single .npy"):
         load_amass(single)
+
+
+def test_hasher_gets_the_file_bytes_and_the_motion_is_unchanged(tmp_path):
+    import hashlib
+
+    p = _write(tmp_path / "clip.npz", **_good())
+    h = hashlib.sha256()
+    m = load_amass(p, hasher=h)
+    assert h.hexdigest() == hashlib.sha256(p.read_bytes()).hexdigest()
+    ref = load_amass(p)
+    for k in ("poses", "trans", "betas"):
+        np.testing.assert_array_equal(getattr(m, k), getattr(ref, k))
+    assert (m.rate, m.gender, m.source) == (ref.rate, ref.gender, ref.source)
+
+
+def test_compressed_fortran_and_big_endian_members_read_like_numpy(tmp_path):
+    """Members the zero-copy reader does not map (deflated) or maps with a twist (Fortran order,
+    big-endian, int) give numpy.load's values."""
+    a = _good()
+    a["poses"] = np.asfortranarray(a["poses"])
+    a["trans"] = a["trans"].astype(">f8")
+    a["mocap_framerate"] = np.array(120, dtype=np.int32)
+    plain = load_amass(_write(tmp_path / "plain.npz", **_good()))
+    twisted = load_amass(_write(tmp_path / "twisted.npz", **a))
+    with open(tmp_path / "packed.npz", "wb") as f:
+        np.savez_compressed(f, **_good())
+    packed = load_amass(tmp_path / "packed.npz")
+    for m in (twisted, packed):
+        np.testing.assert_array_equal(m.poses, plain.poses)
+        np.testing.assert_array_equal(m.trans, plain.trans)
+        assert m.rate == 120.0
+
+
+def test_a_flipped_byte_in_an_array_is_reported_as_corrupt(tmp_path):
+    p = _write(tmp_path / "clip.npz", **_good())
+    data = bytearray(p.read_bytes())
+    i = data.index(b"'descr'") + 400  # inside the first member's array data
+    data[i] ^= 0x40
+    p.write_bytes(bytes(data))
+    with pytest.raises(InputError, match=r"clip.npz: key '\w+' is corrupt \(Bad CRC-32"):
+        load_amass(p)
+
+
+def test_zup_root_conversion_matches_the_numpy_formula(tmp_path):
+    rng = np.random.default_rng(5)
+    arrays, smpl, trans = _amass(rng, 156)
+    arrays["poses"][3, :3] = 0.0  # identity root
+    arrays["poses"][4, :3] = [np.pi - 1e-9, 0.0, 0.0]  # near a half turn
+    smpl[3, 0], smpl[4, 0] = 0.0, [np.pi - 1e-9, 0.0, 0.0]
+    m = load_amass(_write(tmp_path / "clip.npz", **arrays))
+    want = log_so3(ZUP_TO_YUP @ exp_so3(smpl[:, 0]))
+    np.testing.assert_allclose(exp_so3(m.poses[:, 0]), exp_so3(want), atol=1e-14)
+    np.testing.assert_allclose(m.poses[:, 1:], smpl[:, 1:], atol=0)

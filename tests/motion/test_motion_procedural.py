@@ -201,3 +201,18 @@ def test_resampled_signals_are_physically_plausible(library):
         assert acc[:, [4, 5, 7, 8]].max() < (300 if jump else 200), (m.source, acc[:, [4, 5, 7, 8]].max())
         assert acc[:, [20, 21]].max() < (250 if jump else 80), (m.source, acc[:, [20, 21]].max())
         assert gyro[:, [0, 4, 5, 15, 18, 19]].max() < (35 if jump else 25), m.source
+
+
+@pytest.mark.parametrize("max_frames", [None, 40])
+def test_floor_offset_is_the_quantile_of_the_lowest_sole_point(max_frames):
+    """floor_offset (leg-chain FK from axis-angle) = the sole_points reference, on every k-th frame."""
+    m = procedural_motion(KINDS.index("jump"), 3)
+    rest = mm.default_rest_joints(1.6) + np.array([0.0, -1.2, 0.0])
+    step = 1 if max_frames is None else max(1, m.n_frames // max_frames)
+    sub = mm.Motion(poses=m.poses[::step], trans=m.trans[::step], rate=m.rate)
+    low = mm.sole_points(sub, rest, floor_y=-1.2)[..., 1].min(axis=1)
+    for q in (0.01, 0.5):
+        want = -np.quantile(low, q)
+        assert abs(mm.floor_offset(m, rest, -1.2, quantile=q, max_frames=max_frames) - want) < 1e-12
+    aligned = mm.align_to_floor(m, rest, floor_y=-1.2)
+    np.testing.assert_allclose(aligned.trans[:, 1] - m.trans[:, 1], mm.floor_offset(m, rest, -1.2), atol=1e-15)

@@ -138,3 +138,22 @@ def test_compiled_path_equals_the_scipy_reference(n):
     smooth_f = resample(m, 100.0, cutoff_hz=5.0)
     smooth_r = resample(m, 100.0, cutoff_hz=5.0, method="reference")
     np.testing.assert_allclose(smooth_f.rot, smooth_r.rot, atol=1e-12)
+
+
+def test_fused_rotation_spline_equals_the_two_kernel_path():
+    """eval_rotation_spline = quats_to_rot_and_rotvec(eval_spline(...)): the matrices bit for bit,
+    the rotation vectors (numpy's vectorised arctan2 against libm's) to round-off."""
+    from maggen.motion import _fastspline as fs
+
+    rng = np.random.default_rng(4)
+    n = 157
+    q = fs.rotvec_to_quat_continuous(rng.normal(0, 0.8, (n, 24, 3))).reshape(n, -1)
+    q[5, :4] = 0.0  # a zero quaternion component set, and tiny rotations
+    q[6, :4] = [1.0, 1e-10, 0.0, 0.0]
+    M = fs.notaknot_second_derivatives(q, 1 / 60.0)
+    t = np.arange(int((n - 1) / 60.0 * 100.0) + 1) / 100.0
+    R, v = fs.eval_rotation_spline(q, M, 1 / 60.0, t)
+    R2, v2 = fs.quats_to_rot_and_rotvec(fs.eval_spline(q, M, 1 / 60.0, t).reshape(len(t), -1, 4))
+    np.testing.assert_array_equal(R, R2)
+    np.testing.assert_allclose(v, v2, rtol=0, atol=4e-15)
+    assert np.mean(v == v2) > 0.9
