@@ -20,11 +20,11 @@ from .._rng import derive_seed, rng
 from ..constants import DETECTOR_JOINTS, GRAVITY
 from ..errors import InputError
 from ..imu import MIN_FRAMES
-from ..rotations import log_so3, rot_up
+from ..rotations import rot_up
 from .config import GenerateConfig
 from .jobs import Job, preset_name
 from .naive import naive_orientations
-from .placement import place_in_room, walkable_target
+from .placement import place_root_in_room, walkable_target
 from .record import SCHEMA_VERSION
 
 
@@ -193,15 +193,6 @@ def _fuse_eskf_variants(variants, raw, mag_norm, neighbour_pos, R_gt, earth, cfg
     return {v: (r.R, r.flags) for v, r in zip(variants, res)}, to_world
 
 
-def _with_parts(smooth, local_rot, trans):
-    """The resampled motion with new local rotations (and their axis-angle) and translation."""
-    import dataclasses
-
-    poses = np.array(smooth.poses, dtype=float, copy=True)
-    poses[:, 0] = log_so3(local_rot[:, 0])  # only the root turned
-    return dataclasses.replace(smooth, rot=local_rot, trans=trans, poses=poses)
-
-
 # --- the job ------------------------------------------------------------------------------------
 
 def load_motion(job: Job, cfg: GenerateConfig):
@@ -218,12 +209,12 @@ def load_motion(job: Job, cfg: GenerateConfig):
         motion = procedural_motion(int(index), int(seed), rest_joints=body.rest_joints, floor_y=body.floor_y)
         return motion, _motion_checksum(motion)
     from ..motion import load_amass
+    from .shards import CHECKSUM_ALGO, checksum_hasher, checksum_string
 
     try:
-        from .shards import file_checksum
-
-        checksum = file_checksum(job.motion_source)
-        motion = load_amass(job.motion_source)
+        h = checksum_hasher(CHECKSUM_ALGO)
+        motion = load_amass(job.motion_source, hasher=h)  # the checksum from the same file map
+        checksum = checksum_string(CHECKSUM_ALGO, h)
     except InputError as e:
         raise MotionFailure(job.motion_source, e.what) from None
     except OSError as e:
@@ -236,12 +227,9 @@ def load_motion(job: Job, cfg: GenerateConfig):
 def _floor_aligned(motion, body):
     """``maggen.motion.align_to_floor`` for ``body``, its offset estimated on at most ~500 frames
     (the 1 % quantile of the lowest sole point; the full clip costs as much as resampling it)."""
-    from ..motion import Motion, align_to_floor
+    from ..motion import Motion, floor_offset
 
-    step = max(1, motion.poses.shape[0] // 500)
-    sub = Motion(poses=motion.poses[::step], trans=motion.trans[::step], betas=motion.betas,
-                 gender=motion.gender, rate=motion.rate, source=motion.source)
-    dy = float(align_to_floor(sub, body.rest_joints, body.floor_y).trans[0, 1] - sub.trans[0, 1])
+    dy = floor_offset(motion, body.rest_joints, body.floor_y, max_frames=500)
     trans = motion.trans.copy()
     trans[:, 1] += dy
     return Motion(poses=motion.poses, trans=trans, betas=motion.betas, gender=motion.gender,
@@ -308,11 +296,17 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
         engine = FieldEngine(scene, dipole_precision=cfg.field_precision)
     with timer("place"):
         local_rot, trans = np.asarray(smooth.rot), np.asarray(smooth.trans)
+        root_rot = root_pose = None
         if cfg.place_in_room:
+            # Only the root turns: place() takes the turned root beside the unchanged rotations.
             heading = float(rng(seeds["heading"]).uniform(-np.pi, np.pi))
-            local_rot, trans = place_in_room(local_rot, trans, walkable_target(scene, trans, heading), heading)
-            smooth = _with_parts(smooth, local_rot, trans)
-        traj = place(smooth, body, mounting=_mounting(cfg.mounting), seed=seeds["mounting"])
+            root_rot, root_pose, trans = place_root_in_room(local_rot[:, 0], trans,
+                                                            walkable_target(scene, trans, heading), heading)
+        traj = place(local_rot, trans, rate, body, mounting=_mounting(cfg.mounting), seed=seeds["mounting"],
+                     root_rot=root_rot, joint_rot=False)
+        poses = np.asarray(smooth.poses).astype(np.float32)
+        if root_pose is not None:
+            poses[:, 0] = root_pose
     earth = scene.earth
     F = float(earth.magnitude_uT)
     R_gt = np.asarray(traj.R_GS, dtype=np.float64)
@@ -338,7 +332,7 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
         "acc_S": acc.astype(f32), "gyr_S": gyr.astype(f32), "mag_S": np.asarray(raw.mag).astype(f32),
         "R_gt": R_gt.astype(f32), "pos_gt": pos.astype(f32), **truth,
         "joints": joints.astype(f32),
-        "poses": np.asarray(smooth.poses).astype(f32),
+        "poses": poses,
         "trans": np.asarray(trans).astype(f32),
     }
     eskf_variants = [v for v in cfg.fusion_variants if v not in ("naive", "vqf")]

@@ -135,7 +135,9 @@ def _blocks(record: Mapping[str, np.ndarray], compression: "Compression"
 CHECKSUM_ALGO = "xxh3-128"
 
 
-def _hasher(algo: str):
+def checksum_hasher(algo: str):
+    """A fresh incremental hasher (``update(bytes)``, ``hexdigest()``) for ``algo``
+    (``"xxh3-128"`` or ``"sha256"``)."""
     if algo == "xxh3-128":
         import xxhash
 
@@ -150,7 +152,8 @@ def checksum_algo(checksum: str) -> str:
     return checksum.split(":", 1)[0] if ":" in checksum else "sha256"
 
 
-def _tagged(algo: str, h) -> str:
+def checksum_string(algo: str, h) -> str:
+    """The checksum string of a finished hasher: ``"<algo>:<hex>"`` (sha256: the bare hex)."""
     return h.hexdigest() if algo == "sha256" else f"{algo}:{h.hexdigest()}"
 
 
@@ -160,12 +163,12 @@ def record_checksum(record: Mapping[str, np.ndarray], algo: str = CHECKSUM_ALGO)
 
     Independent of compression and chunking: equal checksums mean byte-identical arrays.
     """
-    h = _hasher(algo)
+    h = checksum_hasher(algo)
     for key in sorted(record):
         a = np.ascontiguousarray(record[key])
         h.update(f"{key}|{a.dtype.str}|{a.shape}\n".encode())
         h.update(a.view(np.uint8).reshape(-1) if a.size else b"")
-    return _tagged(algo, h)
+    return checksum_string(algo, h)
 
 
 def file_sha256(path: str | Path) -> str:
@@ -183,12 +186,12 @@ def file_checksum(path: str | Path, algo: str = CHECKSUM_ALGO) -> str:
 def _hash_fileobj(f, algo: str, bufsize: int = 1 << 22) -> str:
     # One reused buffer: no allocation per chunk (a memory map would count the whole file in the
     # process's peak RSS).
-    h = _hasher(algo)
+    h = checksum_hasher(algo)
     buf = bytearray(bufsize)
     view = memoryview(buf)
     while n := f.readinto(buf):
         h.update(view[:n])
-    return _tagged(algo, h)
+    return checksum_string(algo, h)
 
 
 def _spec(key: str):
