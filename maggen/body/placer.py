@@ -12,6 +12,7 @@ import numba as nb
 import numpy as np
 
 from ..constants import IMU_NAMES, N_JOINTS
+from .._rotkernels import exp_into
 from ..errors import InputError
 from .kinematics import _check_parents, _fk_frame, _skin_frame
 from .model import BodyModel
@@ -79,24 +80,7 @@ def _mount_frame(glob, orient, const, knots, u_per_frame, t, g, E, v, R_GS, pos)
             for a in range(3):
                 v[m, a] = const[m, i, a] + b0 * knots[k, m, i, a] + b1 * knots[k + 1, m, i, a] \
                     + b2 * knots[k + 2, m, i, a] + b3 * knots[k + 3, m, i, a]
-        x, y, z = v[0, 0], v[0, 1], v[0, 2]
-        th2 = x * x + y * y + z * z
-        if th2 < 1e-8:  # Taylor terms, exact to double precision at these angles
-            ca = 1.0 - th2 / 6.0
-            cb = 0.5 - th2 / 24.0
-        else:
-            th = np.sqrt(th2)
-            ca = np.sin(th) / th
-            cb = (1.0 - np.cos(th)) / th2
-        E[0, 0] = 1.0 - cb * (y * y + z * z)
-        E[1, 1] = 1.0 - cb * (x * x + z * z)
-        E[2, 2] = 1.0 - cb * (x * x + y * y)
-        E[0, 1] = cb * x * y - ca * z
-        E[1, 0] = cb * x * y + ca * z
-        E[0, 2] = cb * x * z + ca * y
-        E[2, 0] = cb * x * z - ca * y
-        E[1, 2] = cb * y * z - ca * x
-        E[2, 1] = cb * y * z + ca * x
+        exp_into(v[0, 0], v[0, 1], v[0, 2], E)
         j = orient[i]
         for r in range(3):
             g0, g1, g2 = glob[g, j, r, 0], glob[g, j, r, 1], glob[g, j, r, 2]

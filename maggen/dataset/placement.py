@@ -10,7 +10,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from ..motion._rotkernels import rotvec_of
+from .._rotkernels import rotvec_of
 from ..rotations import rot_up
 
 #: Spacing of the candidate centres tried when the walkable centre does not fit, m.

@@ -94,6 +94,21 @@ def _mix(z):  # pragma: no cover - compiled
     return z ^ (z >> _S31)
 
 
+@numba.njit(cache=True, nogil=True, inline="always")
+def _tail(state):  # pragma: no cover - compiled
+    """A draw |x| > R from the normal's tail (Marsaglia's exponential rejection), from the
+    SplitMix64 counter ``state``. Returns (|x|, state)."""
+    while True:
+        state += _GAMMA
+        u1 = np.float64(_mix(state) >> _S11) * _INV53
+        state += _GAMMA
+        u2 = np.float64(_mix(state) >> _S11) * _INV53
+        xx = -math.log1p(-u1) / _R
+        yy = -math.log1p(-u2)
+        if yy + yy > xx * xx:
+            return _R + xx, state
+
+
 @numba.njit(cache=True, nogil=True)
 def _slow(r, state, k, w, f):  # pragma: no cover - compiled
     """The ziggurat from a word ``r`` that missed the fast path: wedge or tail rejection, and new
@@ -106,17 +121,8 @@ def _slow(r, state, k, w, f):  # pragma: no cover - compiled
         x = np.float64(rabs) * w[idx]
         if rabs < k[idx]:
             return (-x if neg else x), state
-        if idx == 0:  # the base layer's tail beyond R: Marsaglia's exponential rejection
-            while True:
-                state += _GAMMA
-                u1 = np.float64(_mix(state) >> _S11) * _INV53
-                state += _GAMMA
-                u2 = np.float64(_mix(state) >> _S11) * _INV53
-                xx = -math.log1p(-u1) / _R
-                yy = -math.log1p(-u2)
-                if yy + yy > xx * xx:
-                    break
-            t = _R + xx
+        if idx == 0:  # the base layer's tail beyond R
+            t, state = _tail(state)
             return (-t if neg else t), state
         # the wedge between layers idx and idx−1: accept under the density
         state += _GAMMA
@@ -200,16 +206,7 @@ def _fill32(seed, out, k32, w32, k, w, f):  # pragma: no cover - compiled
         neg = ((u >> np.uint32(8)) & np.uint32(1)) != 0
         x = np.float64(np.float32(u >> np.uint32(9)) * w32[idx])
         if idx == 0:  # tail beyond R
-            while True:
-                state += _GAMMA
-                u1 = np.float64(_mix(state) >> _S11) * _INV53
-                state += _GAMMA
-                u2 = np.float64(_mix(state) >> _S11) * _INV53
-                xx = -math.log1p(-u1) / _R
-                yy = -math.log1p(-u2)
-                if yy + yy > xx * xx:
-                    break
-            v = _R + xx
+            v, state = _tail(state)
             out[i] = -v if neg else v
             continue
         state += _GAMMA

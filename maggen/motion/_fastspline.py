@@ -8,7 +8,7 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ._rotkernels import scale_rotvecs
+from .._rotkernels import scale_rotvecs
 
 
 @njit(cache=True, nogil=True)

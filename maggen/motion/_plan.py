@@ -16,7 +16,7 @@ from ..body.kinematics import forward_kinematics
 from ._curves import minjerk, smooth_excess
 from ._axes import rot_axis
 from ._ik import two_bone
-from ._rotkernels import rotvecs_of
+from .._rotkernels import rotvecs_of
 from .clip import Motion
 
 _X = np.array([1.0, 0.0, 0.0])

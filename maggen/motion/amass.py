@@ -33,7 +33,7 @@ from ..constants import N_JOINTS, ZUP_TO_YUP
 from ..errors import InputError
 from ..rotations import exp_so3, log_so3
 from ._npz import ZIP_MAGICS, NpzView
-from ._rotkernels import premultiply_rotvecs
+from .._rotkernels import premultiply_rotvecs
 from .clip import GENDERS, Motion
 
 FRAMERATE_KEYS = ("mocap_framerate", "mocap_frame_rate")

@@ -15,7 +15,7 @@ from numba import njit
 from ..body.kinematics import forward_kinematics
 from ..constants import SMPL_PARENTS
 from ..rotations import exp_so3
-from ._rotkernels import exp_into
+from .._rotkernels import exp_into
 from .clip import Motion
 
 # Left side (+x) and midline; the right side mirrors x.

@@ -1,7 +1,8 @@
 """Compiled scalar rotation helpers (numba), the formulas of :mod:`maggen.rotations` one rotation at
 a time: for kernels that loop over frames and must not build (T, 24, 3, 3) temporaries.
 
-They agree with the numpy versions to round-off (``tests/motion``)."""
+Shared by the motion, body and dataset stages; they agree with the numpy versions to round-off
+(``tests/motion``, ``tests/body``)."""
 from __future__ import annotations
 
 import numpy as np
@@ -31,10 +32,10 @@ def exp_into(x, y, z, E):  # pragma: no cover - compiled
     E[2, 1] = b * y * z + a * x
 
 
-@njit(cache=True, nogil=True)
-def rotvec_of(m):  # pragma: no cover - compiled
-    """Rotation matrix ``m`` (3, 3) -> rotation vector (x, y, z) rad, angle in [0, π]:
-    ``maggen.rotations.log_so3`` (quaternion from the largest-diagonal branch, w >= 0)."""
+@njit(cache=True, nogil=True, inline="always")
+def unit_quat_of(m):  # pragma: no cover - compiled
+    """Rotation matrix ``m`` (3, 3) -> unit quaternion (w, x, y, z) with w >= 0, from the
+    largest-diagonal branch (as ``maggen.rotations.matrix_to_quat``)."""
     tr = m[0, 0] + m[1, 1] + m[2, 2]
     pick, best = 0, tr
     if m[0, 0] > best:
@@ -55,6 +56,14 @@ def rotvec_of(m):  # pragma: no cover - compiled
     w, x, y, z = w / nrm, x / nrm, y / nrm, z / nrm
     if w < 0:
         w, x, y, z = -w, -x, -y, -z
+    return w, x, y, z
+
+
+@njit(cache=True, nogil=True)
+def rotvec_of(m):  # pragma: no cover - compiled
+    """Rotation matrix ``m`` (3, 3) -> rotation vector (x, y, z) rad, angle in [0, π]:
+    ``maggen.rotations.log_so3`` (quaternion from the largest-diagonal branch, w >= 0)."""
+    w, x, y, z = unit_quat_of(m)
     s = np.sqrt(x * x + y * y + z * z)
     if s < 1e-8:
         k = 2.0 / (1.0 if w == 0 else w)
@@ -87,27 +96,7 @@ def _unit_quat_parts(R):  # pragma: no cover - compiled
     W = np.empty((T, J))
     for t in range(T):
         for j in range(J):
-            m = R[t, j]
-            tr = m[0, 0] + m[1, 1] + m[2, 2]
-            pick, best = 0, tr
-            if m[0, 0] > best:
-                pick, best = 1, m[0, 0]
-            if m[1, 1] > best:
-                pick, best = 2, m[1, 1]
-            if m[2, 2] > best:
-                pick = 3
-            if pick == 0:
-                w, x, y, z = 1 + tr, m[2, 1] - m[1, 2], m[0, 2] - m[2, 0], m[1, 0] - m[0, 1]
-            elif pick == 1:
-                w, x, y, z = m[2, 1] - m[1, 2], 1 + m[0, 0] - m[1, 1] - m[2, 2], m[0, 1] + m[1, 0], m[0, 2] + m[2, 0]
-            elif pick == 2:
-                w, x, y, z = m[0, 2] - m[2, 0], m[0, 1] + m[1, 0], 1 - m[0, 0] + m[1, 1] - m[2, 2], m[1, 2] + m[2, 1]
-            else:
-                w, x, y, z = m[1, 0] - m[0, 1], m[0, 2] + m[2, 0], m[1, 2] + m[2, 1], 1 - m[0, 0] - m[1, 1] + m[2, 2]
-            nrm = np.sqrt(w * w + x * x + y * y + z * z)
-            w, x, y, z = w / nrm, x / nrm, y / nrm, z / nrm
-            if w < 0:
-                w, x, y, z = -w, -x, -y, -z
+            w, x, y, z = unit_quat_of(R[t, j])
             v[t, j, 0], v[t, j, 1], v[t, j, 2] = x, y, z
             S[t, j] = np.sqrt(x * x + y * y + z * z)
             W[t, j] = w
