@@ -118,13 +118,13 @@ def bench_generate(motions: int = 32, seed: int = 0, preset: str = "office", com
             generate(GenerateConfig(out=str(root / "warmup"), motions=str(root / "warmup_motions"), **base))
             cfg = GenerateConfig(out=str(root / "timed"), motions=str(root / "motions"), **base)
             prof = cProfile.Profile() if profile else None
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             if prof:
                 prof.enable()
             s = generate(cfg)
             if prof:
                 prof.disable()
-            wall = time.perf_counter() - t0
+            wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         m = Manifest.load(root / "timed")
         nbytes = sum(int(e["bytes"]) for e in m.shards.values())
         job_total = sum(s.stage_seconds.values())
@@ -134,6 +134,9 @@ def bench_generate(motions: int = 32, seed: int = 0, preset: str = "office", com
         fps = s.new_frames / wall
         res = {
             "frames_per_s_per_core": fps, "target_frames_per_s_per_core": TARGET_FPS_PER_CORE,
+            # the process's CPU time (all its threads): what a quiet core would give without the
+            # waits for the disk; much steadier than wall time on a shared machine
+            "cpu_s": cpu, "frames_per_cpu_s": s.new_frames / max(cpu, 1e-9),
             "pass": fps >= TARGET_FPS_PER_CORE, "frames": s.new_frames, "sequences": s.new_sequences,
             "mean_frames_per_sequence": s.new_frames / max(s.new_sequences, 1),
             "hours": s.hours, "wall_s": wall, "stage_seconds": s.stage_seconds, "stage_share": share,
@@ -171,7 +174,8 @@ def _fmt(res: dict) -> str:
     L = [f"generate: {res['frames_per_s_per_core']:,.0f} frames/s per core "
          f"({res['frames']:,} frames, {res['sequences']} seq, {res['wall_s']:.2f} s; target "
          f"{res['target_frames_per_s_per_core']:,}: {'PASS' if res['pass'] else 'FAIL'})",
-         f"  {res['bytes_per_frame']:.0f} B/frame on disk ({res['compression']}), peak memory "
+         f"  {res['frames_per_cpu_s']:,.0f} frames per CPU-second of the process ({res['cpu_s']:.2f} s CPU), "
+         f"{res['bytes_per_frame']:.0f} B/frame on disk ({res['compression']}), peak memory "
          f"{res['peak_memory_mb']:.0f} MB, bottleneck stage: {res['bottleneck']}",
          "  time share: " + ", ".join(f"{k} {100 * v:.1f}%" for k, v in res["stage_share"].items()),
          f"  µs per frame: {res['us_per_frame']:.1f} = " + " + ".join(

@@ -9,9 +9,9 @@ from .jobs import Job, plan_jobs
 from .manifest import Manifest
 from .naive import naive_orientations, naive_yaw_walk
 from .pipeline import MotionFailure, run_job
-from .placement import place_in_room, walkable_target
+from .placement import place_in_room, place_root_in_room, turn_roots, walkable_target
 from .reader import ShardReader
-from .record import BASE_KEYS, KNOWN_VARIANTS, SCHEMA_VERSION, VARIANT_KEYS, check_record
+from .record import BASE_KEYS, DERIVED_KEYS, KNOWN_VARIANTS, SCHEMA_VERSION, VARIANT_KEYS, check_record
 from .runner import Summary, generate
 from .shards import Compression, OutputError, record_checksum
 from .splits import assign_splits, scene_seed, split_of
@@ -19,11 +19,11 @@ from .stats import format_inspect, inspect_dataset
 from .validate import validate_dataset
 
 __all__ = [
-    "BASE_KEYS", "Compression", "GenerateConfig", "Job", "KNOWN_VARIANTS", "Manifest", "MotionFailure",
+    "BASE_KEYS", "Compression", "DERIVED_KEYS", "GenerateConfig", "Job", "KNOWN_VARIANTS", "Manifest", "MotionFailure",
     "OutputError", "SCHEMA_VERSION", "ShardReader", "Summary", "VARIANT_KEYS", "WindowDataset",
     "assign_splits", "check_record", "format_inspect", "generate", "inspect_dataset",
-    "naive_orientations", "naive_yaw_walk", "place_in_room", "plan_jobs", "record_checksum", "walkable_target",
-    "run_job", "scene_seed", "split_of", "validate_dataset",
+    "naive_orientations", "naive_yaw_walk", "place_in_room", "place_root_in_room", "plan_jobs", "record_checksum", "walkable_target",
+    "run_job", "scene_seed", "split_of", "turn_roots", "validate_dataset",
 ]
 
 

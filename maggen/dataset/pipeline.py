@@ -354,10 +354,8 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
                 else:
                     R_err, flags = _fuse_variant(v, raw, mag_norm, neighbour_pos, R_gt, earth, cfg, job.seq_id)
         with timer("labels"):
-            # inputs=True: the corrector's inputs from the stored (float32) orientation and
-            # readings, so a reader recomputing them from the file gets the same numbers.
-            for key, value in variant_record(R_err, flags, R_gt, acc, gyr, GRAVITY, rotation=rotation,
-                                             inputs=True).items():
+            # no corrector inputs: a derived key (record.DERIVED_KEYS), computed on read
+            for key, value in variant_record(R_err, flags, R_gt, acc, gyr, GRAVITY, rotation=rotation).items():
                 rec[f"{v}/{key}"] = value
     with timer("attrs"):
         scene_yaml = scene.to_yaml(compact=True)

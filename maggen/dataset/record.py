@@ -15,7 +15,7 @@ from ..constants import N_IMUS, N_JOINTS
 from ..errors import InputError
 
 #: Version of the on-disk layout described in docs/format.md. Bump on any incompatible change.
-SCHEMA_VERSION = "2.1"
+SCHEMA_VERSION = "3.0"
 
 #: Per-sequence keys shared by every variant: name -> (trailing shape, dtype, unit, frame/meaning).
 #: ``T`` (the leading axis) is the number of frames.
@@ -45,6 +45,16 @@ VARIANT_KEYS: dict[str, tuple[tuple[int, ...], str, str, str]] = {
     "inputs": ((63,), "float32", "mixed", "maggen.features.corrector_inputs(R_err, acc_G)"),
 }
 
+#: Variant keys that are not stored (from schema 3 on) but computed on read from stored ones:
+#: name -> the variant keys it is computed from. ``inputs`` is a fifth of a sequence's bytes and
+#: ``corrector_inputs`` of the stored float32 arrays gives it back bit for bit.
+DERIVED_KEYS: dict[str, tuple[str, ...]] = {"inputs": ("R_err", "acc_G")}
+
+
+def is_derived(key: str) -> bool:
+    """Whether a record key (``"<variant>/<name>"``) is a derived, not-stored key."""
+    return "/" in key and key.rsplit("/", 1)[1] in DERIVED_KEYS
+
 #: Variant names the generator knows. ``naive`` is the naive-synthesis ablation.
 KNOWN_VARIANTS = ("k1", "k3", "k6", "vqf", "naive")
 
@@ -61,6 +71,7 @@ def check_record(record: dict, source: str = "record") -> int:
 
     Raises :class:`InputError` naming the key and what was expected, on a missing key, a wrong
     shape or dtype, an inconsistent T, a variant without every variant key, or a non-finite value.
+    Derived keys (:data:`DERIVED_KEYS`) may be absent; present, they are checked like the others.
     """
     if "t" not in record:
         raise InputError("key 't' missing", source)
@@ -73,7 +84,8 @@ def check_record(record: dict, source: str = "record") -> int:
         if not _VARIANT_RE.match(v):
             raise InputError(f"variant name {v!r} must match [a-z][a-z0-9_]*", source)
         for name, spec in VARIANT_KEYS.items():
-            expected[f"{v}/{name}"] = spec
+            if name not in DERIVED_KEYS or f"{v}/{name}" in record:
+                expected[f"{v}/{name}"] = spec
     missing = sorted(set(expected) - set(record))
     if missing:
         raise InputError(f"keys missing: {', '.join(missing)}", source)

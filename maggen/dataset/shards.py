@@ -40,7 +40,7 @@ except ImportError:  # pragma: no cover - optional: "lz4" then unavailable
 from .. import __version__
 from ..constants import IMU_NAMES, JOINT_NAMES
 from ..errors import InputError, MaggenError
-from .record import BASE_KEYS, SCHEMA_VERSION, VARIANT_KEYS, check_record, variants_of
+from .record import BASE_KEYS, DERIVED_KEYS, SCHEMA_VERSION, VARIANT_KEYS, check_record, is_derived, variants_of
 
 FORMAT_NAME = "maggen-shard"
 #: Root attributes written to every shard (and part) file.
@@ -105,13 +105,17 @@ class Compression:
 
 #: The sequence group's attribute holding every sequence attribute (a JSON object, schema 2).
 ATTRS_NAME = "attrs"
+#: The sequence group's attribute describing its datasets (schema 3; a JSON object, docs/format.md):
+#: ``{dataset path: {"columns": [[key, c0, c1, trailing shape, unit], ...]} | {"shape", "unit"}}``.
+LAYOUT_NAME = "layout"
 #: Names of the column blocks inside a sequence group (or a variant subgroup).
 BLOCK_PLAIN, BLOCK_COMPRESSED = "_f32", "_f32z"
-#: Column order of the blocks. Per variant, ``inputs`` and ``delta`` come first and adjacent so
-#: the training reader gets both with one hyperslab read.
+#: Column order of the blocks. Per variant, ``R_err``, ``acc_G`` (what the corrector inputs are
+#: computed from) and ``delta`` come first and adjacent, so the training reader gets them with one
+#: hyperslab read.
 _BASE_PLAIN = ("acc_S", "gyr_S", "mag_S", "R_gt", "mag_dev", "heading_dev")
 _BASE_COMPRESSED = ("B_true", "joints", "pos_gt", "poses", "trans")
-_VARIANT_PLAIN = ("inputs", "delta", "theta", "R_err", "acc_G", "gyr_G")
+_VARIANT_PLAIN = ("R_err", "acc_G", "delta", "theta", "gyr_G")
 
 
 def _blocks(record: Mapping[str, np.ndarray], compression: "Compression"
@@ -157,14 +161,16 @@ def checksum_string(algo: str, h) -> str:
     return h.hexdigest() if algo == "sha256" else f"{algo}:{h.hexdigest()}"
 
 
-def record_checksum(record: Mapping[str, np.ndarray], algo: str = CHECKSUM_ALGO) -> str:
-    """Content checksum over every array of a record (key, dtype, shape and C-order bytes, keys
-    sorted), as ``"xxh3-128:<hex>"`` (``algo="sha256"``: the bare hex digest of schema 2.0).
+def record_checksum(record: Mapping[str, np.ndarray], algo: str = CHECKSUM_ALGO,
+                    derived: bool = False) -> str:
+    """Content checksum over the stored arrays of a record (key, dtype, shape and C-order bytes,
+    keys sorted; derived keys such as ``<v>/inputs`` left out, or included with ``derived``, as
+    schema 2 did), as ``"xxh3-128:<hex>"`` (``algo="sha256"``: the bare hex digest of schema 2.0).
 
     Independent of compression and chunking: equal checksums mean byte-identical arrays.
     """
     h = checksum_hasher(algo)
-    for key in sorted(record):
+    for key in sorted(k for k in record if derived or not is_derived(k)):
         a = np.ascontiguousarray(record[key])
         h.update(f"{key}|{a.dtype.str}|{a.shape}\n".encode())
         h.update(a.view(np.uint8).reshape(-1) if a.size else b"")
@@ -222,7 +228,7 @@ def write_sequence(group: h5py.Group, record: Mapping[str, np.ndarray], attrs: M
     ``attrs``: sequence attributes (JSON-serialisable), stored as one JSON object in the group's
     ``attrs`` attribute.
     """
-    in_block = set()
+    in_block, layout = set(), {}
     for name, keys in _blocks(record, compression):
         T = record[keys[0]].shape[0]
         cols, c = [], 0
@@ -238,15 +244,17 @@ def write_sequence(group: h5py.Group, record: Mapping[str, np.ndarray], attrs: M
         block = _thread_scratch().array(f"block:{name}", (T, c), np.float32)
         for k, (_, c0, c1, _, _) in zip(keys, cols):
             block[:, c0:c1] = record[k].reshape(T, -1)
-        ds = group.create_dataset(name, data=block, **compression.kwargs(block.shape, name))
-        ds.attrs["columns"] = json.dumps(cols)
+        group.create_dataset(name, data=block, **compression.kwargs(block.shape, name))
+        layout[name] = {"columns": cols}
         in_block.update(keys)
-    for key in sorted(set(record) - in_block):
+    for key in sorted(k for k in set(record) - in_block if not is_derived(k)):  # derived: not stored
         a = record[key]
-        ds = group.create_dataset(key, data=a, **compression.kwargs(a.shape, key))
-        ds.attrs["unit"] = _spec(key)[2]  # meanings: docs/format.md (one attribute: each costs ~0.1 ms)
-    # one JSON attribute for all of them: h5py's fixed cost per attribute (~0.15 ms) made the
-    # ~30 separate attributes of schema 1 a quarter of the write
+        group.create_dataset(key, data=a, **compression.kwargs(a.shape, key))
+        layout[key] = {"shape": list(a.shape[1:]), "unit": _spec(key)[2]}  # meanings: docs/format.md
+    # two JSON attributes for everything: h5py's fixed cost per attribute (~0.07-0.15 ms) made the
+    # ~30 separate attributes of schema 1, and the per-dataset ones of schema 2, a large part of
+    # the write
+    group.attrs[LAYOUT_NAME] = json.dumps(layout, separators=(",", ":"))
     group.attrs[ATTRS_NAME] = json.dumps(dict(attrs), separators=(",", ":"), allow_nan=False,
                                          default=_json_default)
 
@@ -344,7 +352,7 @@ def write_part(path: str | Path, seq_id: str, record: Mapping[str, np.ndarray], 
     """
     path = Path(path)
     check_record(record, seq_id)
-    keys = sorted(record)
+    keys = sorted(k for k in record if not is_derived(k))
     arrays = [np.ascontiguousarray(record[k]) for k in keys]
     table, offset = [], 0
     for k, arr in zip(keys, arrays):
@@ -495,6 +503,9 @@ def sequence_layout(group: h5py.Group) -> dict[str, tuple[str, int | None, int |
     """Where each record key of a sequence group is stored: ``key -> (dataset path, first column,
     end column, trailing shape)``; columns are None for a key stored as a dataset of its own
     (every key in schema 1, ``t`` and ``*/flags`` in schema 2)."""
+    parsed = _group_layout(group)
+    if parsed is not None:
+        return dict(parsed)
     out: dict = {}
 
     def level(g: h5py.Group, prefix: str) -> None:
@@ -510,6 +521,28 @@ def sequence_layout(group: h5py.Group) -> dict[str, tuple[str, int | None, int |
                     out[prefix + k] = (prefix + name, c0, c1, shape)
 
     level(group, "")
+    return out
+
+
+def _group_layout(group: h5py.Group) -> dict | None:
+    """The schema 3 ``layout`` attribute of a sequence group, parsed (cached by its text):
+    ``{record key: (dataset path, c0, c1, trailing shape)}``; None for schema 1 and 2 groups."""
+    text = group.attrs.get(LAYOUT_NAME)
+    if text is None:
+        return None
+    return _parse_layout(text if isinstance(text, str) else text.decode())
+
+
+@functools.lru_cache(maxsize=256)
+def _parse_layout(text: str) -> dict:
+    out = {}
+    for path, entry in json.loads(text).items():
+        if "columns" in entry:
+            prefix = path.rpartition("/")[0]
+            for k, c0, c1, shape, _unit in entry["columns"]:
+                out[f"{prefix}/{k}" if prefix else k] = (path, int(c0), int(c1), tuple(shape))
+        else:
+            out[path] = (path, None, None, tuple(entry["shape"]))
     return out
 
 
@@ -533,6 +566,9 @@ def _level_blocks(level: h5py.Group, prefix: str) -> dict:
 
 def _locate(group: h5py.Group, keys: list[str]) -> dict:
     """``sequence_layout`` restricted to ``keys``: looks only at the group levels they name."""
+    parsed = _group_layout(group)
+    if parsed is not None:
+        return {k: parsed[k] for k in keys if k in parsed}
     out, levels = {}, {}
     for k in keys:
         lvl, _, name = k.rpartition("/")
@@ -548,28 +584,56 @@ def _locate(group: h5py.Group, keys: list[str]) -> dict:
 
 
 def has_key(group: h5py.Group, key: str) -> bool:
-    """Whether a sequence group stores record key ``key`` (either schema)."""
-    lvl = key.rpartition("/")[0]
+    """Whether a sequence group holds record key ``key`` (any schema): stored, or derived from
+    stored keys (``record.DERIVED_KEYS``)."""
+    lvl, _, name = key.rpartition("/")
     if lvl and lvl not in group:
         return False
-    return key in _locate(group, [key])
+    if key in _locate(group, [key]):
+        return True
+    return is_derived(key) and all(has_key(group, f"{lvl}/{s}") for s in DERIVED_KEYS[name])
+
+
+def _derive(key: str, parts: Mapping[str, np.ndarray]) -> np.ndarray:
+    from ..features import corrector_inputs
+
+    v, name = key.rsplit("/", 1)
+    if name == "inputs":
+        return corrector_inputs(parts[f"{v}/R_err"], parts[f"{v}/acc_G"])
+    raise KeyError(key)  # pragma: no cover - DERIVED_KEYS and _derive go together
 
 
 def read_sequence(group: h5py.Group, keys: Iterable[str] | None = None,
                   frames: slice | None = None) -> dict[str, np.ndarray]:
     """Arrays of one sequence group (all record keys, or ``keys``; all frames, or the ``frames``
-    slice), as C-contiguous numpy arrays; reads schema 1 (one dataset per key) and schema 2
-    (column blocks) alike. Each block is read once, over the column span the keys need."""
+    slice), as C-contiguous numpy arrays; reads schema 1 (one dataset per key), 2 and 3 (column
+    blocks) alike. Each block is read once, over the column span the keys need. Derived keys
+    (``<variant>/inputs``, not stored from schema 3 on) are computed from the stored keys, so
+    every schema gives the same record."""
     rows = slice(None) if frames is None else frames
     if keys is None:
         layout = sequence_layout(group)
-        keys = list(layout)
+        keys = list(layout) + [f"{v}/{d}" for v in variants_of(layout) for d in DERIVED_KEYS
+                               if f"{v}/{d}" not in layout]
     else:
         keys = list(keys)
         try:
             layout = _locate(group, keys)
         except KeyError:  # a variant group that does not exist
             layout = {}
+    derived = [k for k in keys if k not in layout and is_derived(k)]
+    if derived:  # read what they are computed from, too
+        sources = [f"{k.rsplit('/', 1)[0]}/{s}" for k in derived for s in DERIVED_KEYS[k.rsplit("/", 1)[1]]]
+        try:
+            layout.update(_locate(group, [s for s in sources if s not in layout]))
+        except KeyError:
+            pass
+        missing = [s for s in sources if s not in layout]
+        if missing:
+            raise InputError(f"key {derived[0]!r} not in sequence {group.name} (needs {missing[0]!r})",
+                             group.file.filename)
+        wanted = keys
+        keys = [k for k in keys if k not in derived] + [s for s in dict.fromkeys(sources) if s not in keys]
     for k in keys:
         if k not in layout:
             raise InputError(f"key {k!r} not in sequence {group.name}", group.file.filename)
@@ -592,14 +656,21 @@ def read_sequence(group: h5py.Group, keys: Iterable[str] | None = None,
         else:
             lo, block = data[path]
             out[k] = np.ascontiguousarray(block[:, c0 - lo:c1 - lo]).reshape(block.shape[0], *shape)
+    if derived:
+        for k in derived:
+            out[k] = _derive(k, out)
+        out = {k: out[k] for k in wanted}
     return out
 
 
 def sequence_attrs(group: h5py.Group) -> dict:
-    """Attributes of a sequence group: schema 2's JSON object, or schema 1's separate attributes
-    (JSON-text values decoded)."""
+    """Attributes of a sequence group: the JSON object of schemas 2 and 3, or schema 1's separate
+    attributes (JSON-text values decoded). The ``layout`` attribute describes the datasets, not the
+    sequence, and is left out."""
     out = {}
     for k, v in group.attrs.items():
+        if k == LAYOUT_NAME:
+            continue
         if isinstance(v, bytes):
             v = v.decode()
         if k == ATTRS_NAME and isinstance(v, str):

@@ -13,7 +13,7 @@ import numpy as np
 from .. import __version__
 from .._rng import derive_seed, rng
 from ..constants import GRAVITY, LEAF_IMUS, ROOT_IMU
-from ..features import corrector_inputs, global_readings
+from ..features import global_readings
 from ..rotations import exp_so3, rot_up, wrap_angle
 from .record import SCHEMA_VERSION
 
@@ -49,7 +49,6 @@ def synthetic_record(T: int, seed: int, variants=("k1", "k3"), rate: float = 100
         rec[f"{v}/flags"] = g.random((T, 6)) > 0.2
         rec[f"{v}/theta"] = theta.astype(f32)
         rec[f"{v}/delta"] = wrap_angle(theta[:, list(LEAF_IMUS)] - theta[:, [ROOT_IMU]]).astype(f32)
-        rec[f"{v}/inputs"] = corrector_inputs(R_err, rec[f"{v}/acc_G"])
     return rec
 
 

@@ -22,7 +22,7 @@ def _major(v: str) -> str:
 
 
 #: Schema major versions this reader understands (1: one dataset per key; 2: column blocks).
-SUPPORTED_MAJORS = ("1", _major(SCHEMA_VERSION))
+SUPPORTED_MAJORS = ("1", "2", _major(SCHEMA_VERSION))
 
 
 def validate_dataset(root: str | Path, check_data: bool = True) -> list[str]:
@@ -91,7 +91,7 @@ def validate_dataset(root: str | Path, check_data: bool = True) -> list[str]:
                 if entry["shard"] != rel:
                     problems.append(f"{rel}/{sid}: manifest puts it in {entry['shard']}")
                 if check_data:
-                    problems += _check_sequence(seqs[sid], entry, f"{rel}/{sid}")
+                    problems += _check_sequence(seqs[sid], entry, f"{rel}/{sid}", _major(sv))
     for sid, e in m.sequences.items():
         if sid not in in_shards:
             problems.append(f"sequence {sid}: listed in the manifest but in no shard")
@@ -99,7 +99,7 @@ def validate_dataset(root: str | Path, check_data: bool = True) -> list[str]:
     return problems
 
 
-def _check_sequence(g: h5py.Group, entry: dict, where: str) -> list[str]:
+def _check_sequence(g: h5py.Group, entry: dict, where: str, major: str = _major(SCHEMA_VERSION)) -> list[str]:
     problems = []
     a = sequence_attrs(g)
     missing = [k for k in REQUIRED_ATTRS if k not in a]
@@ -117,7 +117,8 @@ def _check_sequence(g: h5py.Group, entry: dict, where: str) -> list[str]:
     if a.get("split") != entry["split"]:
         problems.append(f"{where}: split attribute {a.get('split')!r}, manifest {entry['split']!r}")
     listed = str(entry["checksum"])
-    cs = record_checksum(rec, checksum_algo(listed))
+    # schema 2 stored (and checksummed) the derived corrector inputs
+    cs = record_checksum(rec, checksum_algo(listed), derived=major in ("1", "2"))
     if cs != a.get("checksum") or cs != listed:
         problems.append(f"{where}: content checksum mismatch (data changed or corrupt)")
     return problems

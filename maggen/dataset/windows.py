@@ -13,7 +13,6 @@ import torch
 from torch.utils.data import Dataset
 
 from ..errors import InputError
-from ..features import corrector_inputs
 from .reader import ShardReader
 from .shards import read_sequence
 
@@ -80,17 +79,13 @@ class WindowDataset(Dataset):
         return len(self) * self.seq_len
 
     def _get(self, g, frames: slice | None = None) -> tuple[np.ndarray, ...]:
-        """(x, y[, flags]) of one sequence group: the stored inputs and labels (one block read),
-        or inputs computed from ``R_err`` and ``acc_G`` when the file has none."""
+        """(x, y[, flags]) of one sequence group: the corrector inputs (derived from the stored
+        ``R_err`` and ``acc_G``, read with ``delta`` in one block span; schema 2 files stored them)
+        and the labels."""
         v = self.variant
         extra = [f"{v}/flags"] if self.with_flags else []
-        try:
-            r = read_sequence(g, [f"{v}/inputs", f"{v}/delta"] + extra, frames=frames)
-            x = r[f"{v}/inputs"]
-        except InputError:  # datasets without stored inputs: compute them
-            r = read_sequence(g, [f"{v}/R_err", f"{v}/acc_G", f"{v}/delta"] + extra, frames=frames)
-            x = corrector_inputs(r[f"{v}/R_err"], r[f"{v}/acc_G"])
-        return (x, r[f"{v}/delta"]) + ((r[f"{v}/flags"],) if self.with_flags else ())
+        r = read_sequence(g, [f"{v}/inputs", f"{v}/delta"] + extra, frames=frames)
+        return (r[f"{v}/inputs"], r[f"{v}/delta"]) + ((r[f"{v}/flags"],) if self.with_flags else ())
 
     def _fill(self, sid: str, o: int) -> None:
         """Read one sequence into the preloaded arrays."""

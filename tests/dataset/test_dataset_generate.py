@@ -315,8 +315,8 @@ def test_resuming_a_folder_of_another_schema_major_is_refused(tmp_path, synth_cf
     out = tmp_path / "old"
     generate(synth_cfg(out, procedural=1, scene_variants=1, scenes=("office",)))
     m = json.loads((out / "manifest.json").read_text())
-    assert m["schema_version"] == "2.1"
-    m["schema_version"] = "1.0"
+    assert m["schema_version"] == "3.0"
+    m["schema_version"] = "2.1"
     (out / "manifest.json").write_text(json.dumps(m))
-    with pytest.raises(InputError, match="schema 1.0"):
+    with pytest.raises(InputError, match="schema 2.1"):
         generate(synth_cfg(out, procedural=1, scene_variants=1, scenes=("office",)))

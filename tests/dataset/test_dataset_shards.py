@@ -14,6 +14,7 @@ from maggen.dataset.shards import (checksum_algo, file_checksum, file_sha256, re
                                    seal_shard, sequence_attrs, write_part)
 from maggen.dataset.synthetic import synthetic_record
 from maggen.errors import InputError
+from maggen.features import corrector_inputs
 
 
 @pytest.fixture(scope="module")
@@ -30,7 +31,8 @@ def test_synthetic_record_matches_schema(rec):
     (lambda r: r.__setitem__("acc_S", r["acc_S"].astype(np.float64)), "dtype float64, expected float32"),
     (lambda r: r.__setitem__("joints", r["joints"][:, :23]), "has shape (321, 23, 3)"),
     (lambda r: r.__setitem__("k3/theta", np.full((321, 6), np.nan, np.float32)), "non-finite"),
-    (lambda r: r.pop("k1/inputs"), "keys missing: k1/inputs"),
+    (lambda r: r.pop("k1/gyr_G"), "keys missing: k1/gyr_G"),
+    (lambda r: r.__setitem__("k1/inputs", np.zeros((321, 62), np.float32)), "has shape (321, 62)"),
     (lambda r: r.__setitem__("extra", np.zeros(321)), "unexpected keys: extra"),
 ])
 def test_check_record_rejects(rec, mutate, msg):
@@ -74,6 +76,7 @@ def test_part_round_trip_is_exact_and_corruption_is_named(tmp_path, rec):
 def test_shard_round_trip_is_exact(tmp_path, rec, codec, keys):
     p = _one_sequence_shard(tmp_path, "seq-a", rec, {"frames": 321, "variants": ["k1", "k3"], "split": "train"},
                             Compression(codec, 4, True, 100, keys))
+    derived = {f"{v}/inputs": corrector_inputs(rec[f"{v}/R_err"], rec[f"{v}/acc_G"]) for v in ("k1", "k3")}
     with h5py.File(p, "r") as f:
         g = f["sequences/seq-a"]
         back = read_sequence(g)
@@ -84,7 +87,7 @@ def test_shard_round_trip_is_exact(tmp_path, rec, codec, keys):
         if keys == "auto":
             assert sorted(names) == ["_f32", "_f32z", "k1/_f32", "k1/flags", "k3/_f32", "k3/flags", "t"]
             assert g["_f32z"].shape == (321, 18 + 72 + 18 + 72 + 3)
-            assert g["k3/_f32"].shape == (321, 63 + 5 + 6 + 54 + 18 + 18)
+            assert g["k3/_f32"].shape == (321, 54 + 18 + 5 + 6 + 18)  # no inputs: derived on read
         else:
             assert sorted(names) == ["_f32", "k1/_f32", "k1/flags", "k3/_f32", "k3/flags", "t"]
         comp = g["_f32z"] if keys == "auto" else g["_f32"]
@@ -98,17 +101,23 @@ def test_shard_round_trip_is_exact(tmp_path, rec, codec, keys):
             assert g["_f32"].compression == (codec if keys == "all" else None)
         if codec == "none" or keys == "auto":
             assert g["_f32"].chunks is None  # unfiltered: contiguous
-        cols = {c[0]: c for c in json.loads(g["_f32"].attrs["columns"])}
+        layout = json.loads(g.attrs["layout"])  # schema 3: one attribute describes every dataset
+        cols = {c[0]: c for c in layout["_f32"]["columns"]}
         assert cols["acc_S"][1:] == [0, 18, [6, 3], "m/s^2"]
-        assert g["t"].attrs["unit"] == "s"
+        assert layout["t"] == {"shape": [], "unit": "s"} and layout["k3/flags"] == {"shape": [6], "unit": "1"}
+        assert [c[0] for c in layout["k3/_f32"]["columns"]] == ["R_err", "acc_G", "delta", "theta", "gyr_G"]
+        assert sorted(g.attrs) == ["attrs", "layout"] and not any(len(g[n].attrs) for n in names)
         assert f.attrs["format"] == "maggen-shard"
-        # a subset of keys reads back the same arrays (one span per block)
+        # a subset of keys reads back the same arrays (one span per block); the derived inputs
+        # are computed from the stored float32 R_err and acc_G
         sub = read_sequence(g, ["k3/delta", "k3/inputs", "poses"])
+        assert list(sub) == ["k3/delta", "k3/inputs", "poses"]
         for k in sub:
-            np.testing.assert_array_equal(sub[k], rec[k])
+            np.testing.assert_array_equal(sub[k], derived[k] if k in derived else rec[k])
             assert sub[k].flags.c_contiguous
     assert a["variants"] == ["k1", "k3"] and a["frames"] == 321
-    assert set(back) == set(rec)
+    assert set(back) == set(rec) | set(derived)
+    np.testing.assert_array_equal(back["k1/inputs"], derived["k1/inputs"])
     for k in rec:
         assert back[k].dtype == rec[k].dtype
         np.testing.assert_array_equal(back[k], rec[k])
@@ -158,6 +167,7 @@ def test_schema_1_groups_still_read(tmp_path, rec):
     """Schema 1 stored one dataset per key and one HDF5 attribute per sequence attribute."""
     from maggen.dataset.shards import sequence_layout
 
+    rec = {**rec, **{f"{v}/inputs": corrector_inputs(rec[f"{v}/R_err"], rec[f"{v}/acc_G"]) for v in ("k1", "k3")}}
     with h5py.File(tmp_path / "old.h5", "w") as f:
         g = f.create_group("sequences/old")
         for k, a in rec.items():
@@ -170,9 +180,43 @@ def test_schema_1_groups_still_read(tmp_path, rec):
         assert sequence_layout(g)["k3/inputs"] == ("k3/inputs", None, None, (63,))
         back = read_sequence(g)
         assert record_checksum(back) == record_checksum(rec)
+        assert record_checksum(back, derived=True) == record_checksum(rec, derived=True) != record_checksum(rec)
         part = read_sequence(g, ["k1/delta", "acc_S"], frames=slice(10, 20))
         np.testing.assert_array_equal(part["acc_S"], rec["acc_S"][10:20])
         assert sequence_attrs(g) == {"frames": 321, "variants": ["k1", "k3"], "id": "old"}
+
+
+def test_schema_2_groups_still_read(tmp_path, rec):
+    """Schema 2 described each block with a `columns` attribute and stored the corrector inputs."""
+    inputs = {f"{v}/inputs": corrector_inputs(rec[f"{v}/R_err"], rec[f"{v}/acc_G"]) for v in ("k1", "k3")}
+    old = {**rec, **inputs}
+    T = 321
+    with h5py.File(tmp_path / "v2.h5", "w") as f:
+        g = f.create_group("sequences/old")
+        for path, keys in (("_f32", ["acc_S", "gyr_S", "mag_S", "R_gt", "mag_dev", "heading_dev"]),
+                           ("_f32z", ["B_true", "joints", "pos_gt", "poses", "trans"]),
+                           ("k1/_f32", [f"k1/{k}" for k in ("inputs", "delta", "theta", "R_err", "acc_G", "gyr_G")]),
+                           ("k3/_f32", [f"k3/{k}" for k in ("inputs", "delta", "theta", "R_err", "acc_G", "gyr_G")])):
+            cols, c = [], 0
+            for k in keys:
+                n = int(np.prod(old[k].shape[1:]))
+                cols.append([k.rsplit("/", 1)[-1], c, c + n, list(old[k].shape[1:]), "u"])
+                c += n
+            ds = g.create_dataset(path, data=np.concatenate([old[k].reshape(T, -1) for k in keys], axis=1))
+            ds.attrs["columns"] = json.dumps(cols)
+        for k in ("t", "k1/flags", "k3/flags"):
+            g.create_dataset(k, data=old[k]).attrs["unit"] = "1"
+        g.attrs["attrs"] = json.dumps({"frames": T})
+    with h5py.File(tmp_path / "v2.h5", "r") as f:
+        g = f["sequences/old"]
+        back = read_sequence(g)
+        assert set(back) == set(old)
+        for k in old:
+            np.testing.assert_array_equal(back[k], old[k])
+        assert record_checksum(back, derived=True) == record_checksum(old, derived=True)
+        sub = read_sequence(g, ["k3/inputs", "k3/delta"], frames=slice(5, 9))
+        np.testing.assert_array_equal(sub["k3/inputs"], inputs["k3/inputs"][5:9])
+        assert sequence_attrs(g) == {"frames": T}
 
 
 def test_sequence_attrs_round_trip_as_one_json_object(tmp_path, rec):
@@ -181,7 +225,7 @@ def test_sequence_attrs_round_trip_as_one_json_object(tmp_path, rec):
              "n": np.int64(7)}
     with h5py.File(_one_sequence_shard(tmp_path, "a", rec, attrs, Compression("none")), "r") as f:
         g = f["sequences/a"]
-        assert list(g.attrs) == ["attrs"]
+        assert sorted(g.attrs) == ["attrs", "layout"]
         back = sequence_attrs(g)
     assert back == {**attrs, "eps": 0.15, "n": 7}
     assert type(back["n"]) is int and type(back["ok"]) is bool
