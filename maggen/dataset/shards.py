@@ -20,6 +20,7 @@ import errno
 import functools
 import hashlib
 import json
+import math
 import os
 import threading
 from collections.abc import Iterable, Mapping
@@ -81,14 +82,15 @@ class Compression:
 
         Filtered datasets are chunked along time; unfiltered ones are stored contiguous (one block
         per sequence: what one chunk per sequence would be, without the chunk index and the chunk
-        cache's extra copy).
+        cache's extra copy). Datasets record no creation times (``track_times=False``,
+        ~0.07 ms less per dataset; nothing reads them).
         """
         if shape[0] == 0 or self.codec == "none" or (
                 self.keys == "auto" and key.rsplit("/", 1)[-1] not in COMPRESSIBLE
                 and key.rsplit("/", 1)[-1] != BLOCK_COMPRESSED):
-            return {}
+            return {"track_times": False}
         kw: dict = {"chunks": (min(shape[0], self.chunk_frames), *shape[1:]),
-                    "shuffle": bool(self.shuffle)}
+                    "shuffle": bool(self.shuffle), "track_times": False}
         if self.codec == "lz4":
             if _hdf5plugin is None:
                 raise InputError("compression lz4 needs the hdf5plugin package (pip install hdf5plugin)",
@@ -236,7 +238,7 @@ def write_sequence(group: h5py.Group, record: Mapping[str, np.ndarray], attrs: M
             a = record[k]
             if a.dtype != np.float32 or a.shape[0] != T:
                 raise InputError(f"key {k!r}: expected float32 with {T} frames for block {name}", group.name)
-            n = int(np.prod(a.shape[1:], dtype=np.int64))
+            n = math.prod(a.shape[1:])
             cols.append([k.rsplit("/", 1)[-1], c, c + n, list(a.shape[1:]), _spec(k)[2]])
             c += n
         # a reused buffer: a fresh one per block cost 3-4x the copy itself (cold memory); HDF5 has
