@@ -102,6 +102,26 @@ def eval_spline(y, M, h, t):
     return out
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _unit_matrix_into(w, x, y, z, M):  # pragma: no cover - compiled
+    """Normalise the quaternion (w, x, y, z), write its rotation matrix into ``M`` (3, 3); return
+    the unit quaternion with w >= 0 (the same rotation)."""
+    nrm = np.sqrt(w * w + x * x + y * y + z * z)
+    w, x, y, z = w / nrm, x / nrm, y / nrm, z / nrm
+    M[0, 0] = 1 - 2 * (y * y + z * z)
+    M[0, 1] = 2 * (x * y - w * z)
+    M[0, 2] = 2 * (x * z + w * y)
+    M[1, 0] = 2 * (x * y + w * z)
+    M[1, 1] = 1 - 2 * (x * x + z * z)
+    M[1, 2] = 2 * (y * z - w * x)
+    M[2, 0] = 2 * (x * z - w * y)
+    M[2, 1] = 2 * (y * z + w * x)
+    M[2, 2] = 1 - 2 * (x * x + y * y)
+    if w < 0:
+        return -w, -x, -y, -z
+    return w, x, y, z
+
+
 @njit(cache=True, nogil=True)
 def quats_to_rot_and_rotvec(q):
     """(T, J, 4) non-normalised quaternions -> normalised rotation matrices (T, J, 3, 3) and
@@ -111,20 +131,7 @@ def quats_to_rot_and_rotvec(q):
     v = np.empty((T, J, 3))
     for t in range(T):
         for j in range(J):
-            w, x, y, z = q[t, j, 0], q[t, j, 1], q[t, j, 2], q[t, j, 3]
-            nrm = np.sqrt(w * w + x * x + y * y + z * z)
-            w, x, y, z = w / nrm, x / nrm, y / nrm, z / nrm
-            R[t, j, 0, 0] = 1 - 2 * (y * y + z * z)
-            R[t, j, 0, 1] = 2 * (x * y - w * z)
-            R[t, j, 0, 2] = 2 * (x * z + w * y)
-            R[t, j, 1, 0] = 2 * (x * y + w * z)
-            R[t, j, 1, 1] = 1 - 2 * (x * x + z * z)
-            R[t, j, 1, 2] = 2 * (y * z - w * x)
-            R[t, j, 2, 0] = 2 * (x * z - w * y)
-            R[t, j, 2, 1] = 2 * (y * z + w * x)
-            R[t, j, 2, 2] = 1 - 2 * (x * x + y * y)
-            if w < 0:
-                w, x, y, z = -w, -x, -y, -z
+            w, x, y, z = _unit_matrix_into(q[t, j, 0], q[t, j, 1], q[t, j, 2], q[t, j, 3], R[t, j])
             s = np.sqrt(x * x + y * y + z * z)
             if s < 1e-8:
                 f = 2.0 / w
@@ -169,19 +176,7 @@ def _eval_rotation_spline(y, M, h, t):
             x = a * y[i, c + 1] + b * y[i + 1, c + 1] + ca * M[i, c + 1] + cb * M[i + 1, c + 1]
             yy = a * y[i, c + 2] + b * y[i + 1, c + 2] + ca * M[i, c + 2] + cb * M[i + 1, c + 2]
             z = a * y[i, c + 3] + b * y[i + 1, c + 3] + ca * M[i, c + 3] + cb * M[i + 1, c + 3]
-            nrm = np.sqrt(w * w + x * x + yy * yy + z * z)
-            w, x, yy, z = w / nrm, x / nrm, yy / nrm, z / nrm
-            R[k, j, 0, 0] = 1 - 2 * (yy * yy + z * z)
-            R[k, j, 0, 1] = 2 * (x * yy - w * z)
-            R[k, j, 0, 2] = 2 * (x * z + w * yy)
-            R[k, j, 1, 0] = 2 * (x * yy + w * z)
-            R[k, j, 1, 1] = 1 - 2 * (x * x + z * z)
-            R[k, j, 1, 2] = 2 * (yy * z - w * x)
-            R[k, j, 2, 0] = 2 * (x * z - w * yy)
-            R[k, j, 2, 1] = 2 * (yy * z + w * x)
-            R[k, j, 2, 2] = 1 - 2 * (x * x + yy * yy)
-            if w < 0:
-                w, x, yy, z = -w, -x, -yy, -z
+            w, x, yy, z = _unit_matrix_into(w, x, yy, z, R[k, j])
             v[k, j, 0], v[k, j, 1], v[k, j, 2] = x, yy, z
             S[k, j] = np.sqrt(x * x + yy * yy + z * z)
             W[k, j] = w

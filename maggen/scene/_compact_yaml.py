@@ -177,7 +177,7 @@ def fixed_point_json(a: np.ndarray) -> str | None:
 
 def _dipole_array_json(s) -> str:
     """A DipoleArray source's mapping as JSON text, its arrays through :func:`fixed_point_json`
-    (the key order of ``maggen.scene._io.source_to_dict``: kind, positions, moments, name)."""
+    (the key order of ``maggen.scene._io.scene_to_raw_dict``: kind, positions, moments, name)."""
     P, M = s.arrays()
     tp, tm = fixed_point_json(P), fixed_point_json(M)
     return (f'{{"kind": "dipole_array", "positions": {tp if tp is not None else json.dumps(s.positions)}, '

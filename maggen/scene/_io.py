@@ -47,13 +47,6 @@ def _plain(v):
     return v
 
 
-def source_to_dict(s) -> dict:
-    d = {"kind": s.kind}
-    for f in dataclasses.fields(s):
-        d[f.name] = _plain(getattr(s, f.name))
-    return d
-
-
 def source_from_dict(d, where: str, src: str | None):
     if not isinstance(d, dict) or "kind" not in d:
         raise InputError(f"{where} must be a mapping with a 'kind'", src)
@@ -121,18 +114,16 @@ def scene_to_raw_dict(scene) -> dict:
 
 
 def scene_to_dict(scene) -> dict:
-    w = scene.walkable
-    return {
-        "maggen_scene": FORMAT_VERSION,
-        "name": scene.name,
-        "preset": scene.preset,
-        "seed": scene.seed,
-        "room": {"size": _plain(scene.room.size)},
-        "earth": {f.name: float(getattr(scene.earth, f.name)) for f in dataclasses.fields(EarthField)},
-        "walkable": {"x": _plain(w.x), "z": _plain(w.z), "keepouts": _plain(w.keepouts),
-                     "body_height": float(w.body_height)},
-        "sources": [source_to_dict(s) for s in scene.sources],
-    }
+    """The scene as YAML-safe plain data: :func:`scene_to_raw_dict` with every tuple a list."""
+    return _plain_tree(scene_to_raw_dict(scene))
+
+
+def _plain_tree(v):
+    if isinstance(v, dict):
+        return {k: _plain_tree(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [_plain_tree(x) for x in v]
+    return _plain(v)
 
 
 def scene_from_dict(d, src: str | None):
