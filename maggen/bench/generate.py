@@ -149,13 +149,16 @@ def bench_generate(motions: int = 32, seed: int = 0, preset: str = "office", com
             "load_average": list(os.getloadavg()),
         }
         if int(jobs) > 1:
-            # warm the loky workers (imports, numba caches, preset and body loading) first
-            generate(cfg.replace(out=str(root / "parallel_warmup"), motions=str(root / "warmup_motions"),
+            # warm the loky workers first (imports, numba caches, presets, body, magpylib: ~1 s per
+            # fresh worker), with several motions per worker so that each of them gets some
+            _write_motions(root / "parallel_warmup_motions", 4 * int(jobs), seed + 998)
+            generate(cfg.replace(out=str(root / "parallel_warmup"), motions=str(root / "parallel_warmup_motions"),
                                  jobs=int(jobs)))
             t0 = time.perf_counter()
             sj = generate(cfg.replace(out=str(root / "parallel"), jobs=int(jobs)))
-            res["parallel"] = {"jobs": int(jobs), "wall_s": time.perf_counter() - t0,
-                               "frames_per_s": sj.new_frames / (time.perf_counter() - t0),
+            wall_j = time.perf_counter() - t0
+            res["parallel"] = {"jobs": int(jobs), "wall_s": wall_j, "frames_per_s": sj.new_frames / wall_j,
+                               "frames_per_s_per_core": sj.new_frames / wall_j / int(jobs),
                                "peak_memory_mb": sj.peak_memory_mb}
         if read:
             r = bench_read(root / "timed")
@@ -183,7 +186,8 @@ def _fmt(res: dict) -> str:
     if "parallel" in res:
         p = res["parallel"]
         L.append(f"  with {p['jobs']} joblib processes: {p['frames_per_s']:,.0f} frames/s wall clock "
-                 f"(warm workers), peak memory {p['peak_memory_mb']:.0f} MB")
+                 f"({p['frames_per_s_per_core']:,.0f} per process; warm workers), peak memory "
+                 f"{p['peak_memory_mb']:.0f} MB")
     if "read" in res:
         r = res["read"]
         L.append(f"read (WindowDataset, warm cache): {r['epoch_frames_per_s']:,.0f} frames/s per epoch "
