@@ -25,7 +25,9 @@ def run(args) -> int:
         return 0
     s, t, b = res["streaming_one_core"], res["training"], res["batched_inference"]
     print(f"streaming, batch 1, one core: corrector {s['streaming_corrector_fps']:,.0f} frames/s "
-          f"(network alone {s['numpy_engine_fps']:,.0f}; torch nn.LSTM {s['torch_lstm_step_fps']:,.0f}; "
+          f"(with the 5–10° gate {s['streaming_corrector_gated_fps']:,.0f}; network alone "
+          f"{s['numpy_engine_fps']:,.0f}, as numpy calls {s['numpy_ops_engine_fps']:,.0f}; "
+          f"torch nn.LSTM {s['torch_lstm_step_fps']:,.0f}; "
           f"paper {res['peers']['paper_yawcorrector_fps_gpu']:.0f} on GPU) — target 4,000: "
           f"{'PASS' if res['targets']['streaming_pass'] else 'FAIL'}")
     print(f"training: {t['train_fps']:,.0f} frames/s (batch {t['train_batch']} × {t['train_seq_len']}, "

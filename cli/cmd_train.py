@@ -21,13 +21,17 @@ def register(subparsers) -> None:
     p.add_argument("--seq-len", type=int, default=200, help="frames per window")
     p.add_argument("--stride", type=int, default=0, help="frames between training window starts (0 = seq-len/2)")
     p.add_argument("--lr", type=float, default=1e-3, help="Adam learning rate")
-    p.add_argument("--lr-decay", type=float, default=1.0, help="per-epoch learning-rate factor")
+    p.add_argument("--lr-decay", type=float, default=1.0, help="per-epoch learning-rate factor (schedule exp)")
+    p.add_argument("--schedule", choices=("exp", "cosine"), default="exp",
+                   help="exp: lr · lr-decay^(epoch−1); cosine: half cosine to lr · lr-min-ratio over --epochs")
+    p.add_argument("--lr-min-ratio", type=float, default=0.05, help="final rate of the cosine schedule, × lr")
+    p.add_argument("--warmup", type=int, default=0, help="frames at each window's start left out of the loss")
     p.add_argument("--device", choices=("cpu", "cuda"), default="cpu")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--variant", default="k3", help="fusion variant to train on (k3, k1, naive, ...)")
     p.add_argument("--max-windows", type=int, default=0, help="training windows per epoch (0 = all)")
     p.add_argument("--max-val-windows", type=int, default=2048, help="validation windows (0 = all)")
-    p.add_argument("--loss", choices=("chord", "wrapped_l2", "one_minus_cos"), default="chord")
+    p.add_argument("--loss", choices=("chord", "chord_abs", "wrapped_l2", "one_minus_cos"), default="chord")
     p.add_argument("--head", choices=("cossin", "angle"), default="cossin")
     p.add_argument("--hidden", type=int, default=256, help="input-layer and LSTM width")
     p.add_argument("--layers", type=int, default=2, help="LSTM layers")
@@ -46,7 +50,8 @@ def run(args) -> int:
     from maggen.corrector import CorrectorConfig, TrainConfig, train
 
     tcfg = TrainConfig(epochs=args.epochs, batch=args.batch, seq_len=args.seq_len, stride=args.stride, lr=args.lr,
-                       lr_decay=args.lr_decay,
+                       lr_decay=args.lr_decay, schedule=args.schedule, lr_min_ratio=args.lr_min_ratio,
+                       warmup=args.warmup,
                        device=args.device, seed=args.seed, variant=args.variant, max_windows=args.max_windows,
                        max_val_windows=args.max_val_windows, loss=args.loss, threads=args.threads,
                        max_seconds=args.max_seconds)

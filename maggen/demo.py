@@ -33,24 +33,30 @@ from .constants import IMU_NAMES
 class DemoConfig:
     """Sizes of the demo (defaults finish in well under 15 minutes on a 2-core CPU).
 
-    motions: procedural motions for the train/val/test shards. Default 300 (with 100 the
-        network overfits: docs/corrector.md).
+    motions: procedural motions for the train/val/test shards. Default 900 (with 300 the
+        network overfits and misses the 50 % target on the demo's test split; a larger test
+        split also makes the figure steadier: docs/corrector.md).
     presets: scene presets every motion is placed in. Default ("office", "home").
     clean_motions: procedural motions of the clean-scene test set. Default 8.
     sample_motions: motion files written to ``motions/``. Default 6.
     train_seconds / naive_seconds: training budgets of the main and the naive-synthesis model, s.
-        Defaults 360 and 120: the main model needs about ten epochs on this corpus.
+        Defaults 540 and 120.
+    train_epochs / naive_epochs: epochs planned for the two models; the learning rate anneals
+        over them (a cosine), so they should fit the budgets. Defaults 10 and 2 (about 8 and 1.5
+        minutes on two idle threads).
     train_threads: torch threads for training (2: the demo has the machine to itself). Default 2.
     seed: base seed of everything. Default 0.
     jobs: worker processes for generation. Default 2.
     """
 
-    motions: int = 300
+    motions: int = 900
     presets: tuple[str, ...] = ("office", "home")
     clean_motions: int = 8
     sample_motions: int = 6
-    train_seconds: float = 360.0
+    train_seconds: float = 540.0
     naive_seconds: float = 120.0
+    train_epochs: int = 10
+    naive_epochs: int = 2
     train_threads: int = 2
     seed: int = 0
     jobs: int = 2
@@ -59,7 +65,7 @@ class DemoConfig:
     def quick(cls) -> "DemoConfig":
         """A tiny run (about a minute) that exercises every step: for tests and a first look."""
         return cls(motions=12, clean_motions=3, sample_motions=2, train_seconds=15.0, naive_seconds=8.0,
-                   train_threads=1)
+                   train_epochs=25, naive_epochs=25, train_threads=1)
 
 
 def _yaw_table(data: Path, prefer: str = "walk", preset: str = "office") -> tuple[str, list[dict]]:
@@ -181,11 +187,13 @@ def run_demo(out: str | Path, config: DemoConfig = DemoConfig(),
 
     # 5. train the corrector on simulated and on naive data
     step("5. Training the YawCorrector")
-    tcfg, mcfg = demo_configs(config.train_seconds, seed=config.seed, threads=config.train_threads)
+    tcfg, mcfg = demo_configs(config.train_seconds, seed=config.seed, threads=config.train_threads,
+                              epochs=config.train_epochs)
     for name, data, cfg in (
             ("run", "data", tcfg),
             ("run_naive", "data_naive",
-             dataclasses.replace(tcfg, variant="naive", max_seconds=float(config.naive_seconds)))):
+             dataclasses.replace(tcfg, variant="naive", max_seconds=float(config.naive_seconds),
+                                 epochs=int(config.naive_epochs)))):
         t0 = time.perf_counter()
         r = train(out / data, out / name, cfg, mcfg)
         line = (f"{name}: {r.epochs} epochs, best validation loss {r.best_val_loss:.4f} at epoch "

@@ -31,10 +31,17 @@ def _model(hidden: int, layers: int, seed: int = 0):
 
 
 def stream_rates(hidden: int = 256, layers: int = 2, frames: int = 2000, repeats: int = 3) -> dict:
-    """Frames/s at batch 1 in *this* process (numpy engine, full corrector step, torch LSTM)."""
+    """Frames/s at batch 1 in *this* process.
+
+    ``numpy_engine_fps``: the network alone (:class:`NumpyCorrectorEngine`, compiled step);
+    ``numpy_ops_engine_fps``: the same network as numpy calls (the engine's previous path);
+    ``streaming_corrector_fps`` / ``_gated_fps``: the full :class:`StreamingCorrector` step
+    (features, network, weight, rotation) with the paper's rule / the 5–10° magnitude gate;
+    ``torch_lstm_step_fps``: torch ``nn.LSTM`` stepped frame by frame.
+    """
     import torch
 
-    from ..corrector import NumpyCorrectorEngine, StreamingCorrector, synthetic_record
+    from ..corrector import NumpyCorrectorEngine, StreamingCorrector, WeightingConfig, synthetic_record
     from ..corrector.engine import torch_reference
 
     m = _model(hidden, layers)
@@ -48,12 +55,21 @@ def stream_rates(hidden: int = 256, layers: int = 2, frames: int = 2000, repeats
         for xi in x:
             eng.step_raw(xi)
 
+    def run_engine_numpy():
+        for xi in x:
+            eng.step_raw_numpy(xi)
+
     sc = StreamingCorrector(m)
+    sg = StreamingCorrector(m, WeightingConfig.recommended())
     R, a, g, f = rec["k3/R_err"], rec["k3/acc_G"], rec["k3/gyr_G"], rec["k3/flags"]
 
     def run_full():
         for i in range(frames):
             sc.step(R[i], a[i], g[i], f[i])
+
+    def run_gated():
+        for i in range(frames):
+            sg.step(R[i], a[i], g[i], f[i])
 
     xt = torch.as_tensor(x)[:, None, None, :]
 
@@ -67,7 +83,9 @@ def stream_rates(hidden: int = 256, layers: int = 2, frames: int = 2000, repeats
     diff = float(np.abs(eng.run(x[:300]) - torch_reference(m, x[:300])).max())
     return {
         "numpy_engine_fps": frames / best_of(run_engine, repeats)[0],
+        "numpy_ops_engine_fps": frames / best_of(run_engine_numpy, repeats)[0],
         "streaming_corrector_fps": frames / best_of(run_full, repeats)[0],
+        "streaming_corrector_gated_fps": frames / best_of(run_gated, repeats)[0],
         "torch_lstm_step_fps": min(frames, 1000) / best_of(run_torch, repeats)[0],
         "numpy_vs_torch_max_abs_diff_rad": diff,
         "torch_threads": torch.get_num_threads(),

@@ -14,7 +14,7 @@ from .config import CorrectorConfig, TrainConfig, WeightingConfig, demo_configs
 from .correct import Corrected, StreamingCorrector, correct_sequence, correct_sequences, frame_inputs, predict_deltas
 from .engine import NumpyCorrectorEngine
 from .evaluate import EvalConfig, evaluate, render_markdown
-from .loss import chord, one_minus_cos, wrapped_l2
+from .loss import chord, chord_abs, one_minus_cos, wrapped_l2
 from .metrics import orientation_errors
 from .model import YawCorrector, decode_head
 from .run import load_model, read_config, read_metrics
@@ -29,6 +29,6 @@ __all__ = [
     "disturbance_weight", "apply_correction", "frame_dt", "leaf_weights", "weight_step",
     "correct_sequence", "correct_sequences", "predict_deltas", "frame_inputs", "Corrected", "StreamingCorrector",
     "evaluate", "render_markdown", "orientation_errors",
-    "chord", "one_minus_cos", "wrapped_l2",
+    "chord", "chord_abs", "one_minus_cos", "wrapped_l2",
     "synthetic_record", "synthetic_records",
 ]

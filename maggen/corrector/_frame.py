@@ -1,15 +1,22 @@
 """Compiled per-frame kernels of the streaming path (features in, corrected readings out).
 
-At batch 1 the cost of a frame is dominated by call overheads, so the two small pieces around the
-network — the 63 features and the rotation of the leaves — are one numba call each instead of a
-dozen numpy calls. They compute exactly :func:`maggen.features.corrector_inputs` and
-:func:`maggen.corrector.weighting.apply_correction` for one frame (tested against both).
+At batch 1 the cost of a frame around the network is call overhead, so the pieces — the 63
+features, decoding the head, the per-leaf weights (magnitude gate) and the rotation of the leaves
+— are compiled, and :func:`stream_frame_into` runs them with the network
+(:func:`maggen.corrector._lstm.lstm_step_into`) as one call per frame. They compute
+:func:`maggen.features.corrector_inputs`, ``model.decode_head_np``,
+:func:`maggen.corrector.weighting.leaf_weights` and
+:func:`maggen.corrector.weighting.apply_correction` for one frame (tested against them, and the
+streaming path against the batch path).
 """
 from __future__ import annotations
 
 import math
 
+import numpy as np
 from numba import njit
+
+from ._lstm import lstm_step_into
 
 _ROOT = 5
 
@@ -43,16 +50,72 @@ def rotate_leaves_into(R, acc, gyr, delta, w, R_out, acc_out, gyr_out):
         else:
             ang = -w * delta[k]
             c, s = math.cos(ang), math.sin(ang)
-        for j in range(3):
-            x, z = R[k, 0, j], R[k, 2, j]
-            R_out[k, 0, j] = c * x + s * z
-            R_out[k, 1, j] = R[k, 1, j]
-            R_out[k, 2, j] = -s * x + c * z
-        x, z = acc[k, 0], acc[k, 2]
-        acc_out[k, 0] = c * x + s * z
-        acc_out[k, 1] = acc[k, 1]
-        acc_out[k, 2] = -s * x + c * z
-        x, z = gyr[k, 0], gyr[k, 2]
-        gyr_out[k, 0] = c * x + s * z
-        gyr_out[k, 1] = gyr[k, 1]
-        gyr_out[k, 2] = -s * x + c * z
+        _rotate_one(R, acc, gyr, k, c, s, R_out, acc_out, gyr_out)
+
+
+@njit(cache=True)
+def rotate_leaves_weighted_into(R, acc, gyr, delta, wl, R_out, acc_out, gyr_out):
+    """As :func:`rotate_leaves_into` with one weight per leaf: R_up(−wl_k·Δ_k)."""
+    for k in range(6):
+        if k == _ROOT:
+            c, s = 1.0, 0.0
+        else:
+            ang = -(wl[k] * delta[k])
+            c, s = math.cos(ang), math.sin(ang)
+        _rotate_one(R, acc, gyr, k, c, s, R_out, acc_out, gyr_out)
+
+
+@njit(cache=True, inline="always")
+def _rotate_one(R, acc, gyr, k, c, s, R_out, acc_out, gyr_out):
+    """IMU k's readings rotated by R_up(a), c = cos a, s = sin a (only the x and z rows mix)."""
+    for j in range(3):
+        x, z = R[k, 0, j], R[k, 2, j]
+        R_out[k, 0, j] = c * x + s * z
+        R_out[k, 1, j] = R[k, 1, j]
+        R_out[k, 2, j] = -s * x + c * z
+    x, z = acc[k, 0], acc[k, 2]
+    acc_out[k, 0] = c * x + s * z
+    acc_out[k, 1] = acc[k, 1]
+    acc_out[k, 2] = -s * x + c * z
+    x, z = gyr[k, 0], gyr[k, 2]
+    gyr_out[k, 0] = c * x + s * z
+    gyr_out[k, 1] = gyr[k, 1]
+    gyr_out[k, 2] = -s * x + c * z
+
+
+@njit(cache=True)
+def decode_into(raw, cossin, delta):
+    """Head output -> angles (rad, float64), as ``model.decode_head_np``: raw (n_out,), delta (n,)."""
+    n = delta.shape[0]
+    for k in range(n):
+        if cossin:
+            delta[k] = math.atan2(np.float64(raw[n + k]), np.float64(raw[k]))
+        else:
+            delta[k] = (np.float64(raw[k]) + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def leaf_weights_into(w, delta, gated, lo, hi, wl):
+    """Per-leaf weights of one frame, as ``weighting.leaf_weights``: lo, hi rad; wl (n,) out."""
+    for k in range(delta.shape[0]):
+        v = w
+        if gated:
+            v = max(v, min(max((abs(delta[k]) - lo) / (hi - lo), 0.0), 1.0))
+        wl[k] = v
+
+
+@njit(cache=True, nogil=True)
+def stream_frame_into(R, acc, gyr, x, W_in, b_in, W, b, xh, c, z, W_out, b_out, raw, cossin, w, gated, lo, hi,
+                      delta, wl, R_out, acc_out, gyr_out):
+    """A whole streaming step in one call: features, network, decode, per-leaf weights, rotation.
+
+    R (6, 3, 3), acc, gyr (6, 3): the frame's global readings; x (63,) float32 scratch; the
+    network's arrays and state as in ``_lstm.lstm_step_into`` (raw receives the head output);
+    w: the frame's flag weight; gated, lo, hi (rad): the magnitude gate. Writes delta (5,) rad,
+    wl (5,) the weights applied, and the corrected readings R_out, acc_out, gyr_out.
+    """
+    features_into(R, acc, x)
+    lstm_step_into(x, W_in, b_in, W, b, xh, c, z, W_out, b_out, raw)
+    decode_into(raw, cossin, delta)
+    leaf_weights_into(w, delta, gated, lo, hi, wl)
+    rotate_leaves_weighted_into(R, acc, gyr, delta, wl, R_out, acc_out, gyr_out)

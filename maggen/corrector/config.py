@@ -9,7 +9,8 @@ from ..errors import InputError
 from ..features import N_FEATURES
 
 HEADS = ("cossin", "angle")
-LOSSES = ("chord", "wrapped_l2", "one_minus_cos")
+LOSSES = ("chord", "chord_abs", "wrapped_l2", "one_minus_cos")
+SCHEDULES = ("exp", "cosine")
 
 
 @dataclass(frozen=True)
@@ -72,14 +73,25 @@ class TrainConfig:
     lr_decay : float
         Learning rate of epoch e is ``lr · lr_decay^(e−1)`` (1 = constant). Set from the epoch
         number alone, so resuming needs no scheduler state.
+    schedule : str
+        ``"exp"`` (default): the per-epoch decay above. ``"cosine"``: the rate falls from ``lr``
+        to ``lr · lr_min_ratio`` along a half cosine over the ``epochs`` planned, per optimiser
+        step (``lr_decay`` is then ignored); set from (epoch, step), so resuming stays exact.
+    lr_min_ratio : float
+        Final rate of the cosine schedule as a fraction of ``lr``.
+    warmup : int
+        Frames at the start of every window left out of the loss (training and validation): the
+        LSTM starts each window from a zero state, whereas correction runs whole sequences with
+        the state carried, so the first frames of a window ask for Δ without its history.
     weight_decay : float
         Adam L2 weight decay.
     clip_grad : float
         Max global gradient norm (0 disables); LSTMs on long windows occasionally spike.
     loss : str
         ``"chord"`` (squared distance of (cos, sin) points, for the cossin head), ``"wrapped_l2"``
-        (mean squared wrapped angle difference, rad², the paper's L2 with wrap-around) or
-        ``"one_minus_cos"``.
+        (mean squared wrapped angle difference, rad², the paper's L2 with wrap-around),
+        ``"one_minus_cos"``, or ``"chord_abs"`` (the unsquared chord distance, ≈ |error|: an L1
+        loss, matched to the evaluation's mean absolute error).
     variant : str
         Fusion variant whose readings and labels are trained on (``k3``, ``k1``, ``naive``...).
     stride : int
@@ -109,6 +121,9 @@ class TrainConfig:
     seq_len: int = 200
     lr: float = 1e-3
     lr_decay: float = 1.0
+    schedule: str = "exp"
+    lr_min_ratio: float = 0.05
+    warmup: int = 0
     weight_decay: float = 0.0
     clip_grad: float = 1.0
     loss: str = "chord"
@@ -132,6 +147,12 @@ class TrainConfig:
             raise InputError(f"lr must be > 0, got {self.lr}", "TrainConfig")
         if not 0 < self.lr_decay <= 1:
             raise InputError(f"lr_decay must be in (0, 1], got {self.lr_decay}", "TrainConfig")
+        if self.schedule not in SCHEDULES:
+            raise InputError(f"schedule {self.schedule!r} is not one of {SCHEDULES}", "TrainConfig")
+        if not 0 <= self.lr_min_ratio <= 1:
+            raise InputError(f"lr_min_ratio must be in [0, 1], got {self.lr_min_ratio}", "TrainConfig")
+        if not 0 <= int(self.warmup) < int(self.seq_len):
+            raise InputError(f"warmup must be in [0, seq_len), got {self.warmup}", "TrainConfig")
         if self.device not in ("cpu", "cuda"):
             raise InputError(f"device must be 'cpu' or 'cuda', got {self.device!r}", "TrainConfig")
 
@@ -224,18 +245,23 @@ def dumps(cfg: Any) -> str:
     return json.dumps(asdict(cfg), indent=2, sort_keys=True)
 
 
-def demo_configs(max_seconds: float = 200.0, seed: int = 0, threads: int = 1) -> tuple[TrainConfig, CorrectorConfig]:
+def demo_configs(max_seconds: float = 540.0, seed: int = 0, threads: int = 1,
+                 epochs: int = 10) -> tuple[TrainConfig, CorrectorConfig]:
     """Settings that train a useful corrector in a few minutes on a 2-core CPU (``maggen demo``).
 
-    Half the paper's width (128 instead of 256: about 3× faster to train, and on a demo corpus of
-    ~0.3 h the two reached the same test error), batch 32 (a small corpus gives few windows, and
-    more steps per epoch help more than larger batches), a decaying learning rate, and a wall-time
-    budget. One torch thread by default: on an idle 2-core machine two threads train ~1.6× faster
-    (57k vs 36k frames/s), but when anything else shares the cores two OpenMP threads collapse
-    (measured 4,900–16,000 frames/s against 22,000–43,000 with one thread), so one is the safe
-    choice; ``threads=0`` keeps torch's default. Meant for a corpus of about 300 procedural
-    motions × 2 presets (2.75 h; docs/corrector.md): 200 s then give ~5 epochs.
+    Chosen on validation data (docs/corrector.md, "Demo settings and results"): hidden 96 (three
+    eighths of the paper's width; at equal CPU time, more epochs of a narrower network beat fewer
+    of a wider one: 96 > 128 > 256 on the demo corpus), batch 32 (more steps per epoch help more
+    than larger batches, and on one or two threads the batch size hardly changes frames/s),
+    learning rate 2e-3 falling along a half cosine to 5 % over ``epochs`` (annealing to the end
+    of the budget beat the old 0.92-per-epoch decay), and a wall-time budget ``max_seconds``
+    (``epochs`` should fit it; an epoch that would overrun it does not start, and the schedule
+    is then cut short). One torch thread by default: on an idle 2-core machine two threads train
+    ~1.6× faster, but when anything else shares the cores two OpenMP threads collapse (measured
+    4,900–16,000 frames/s against 22,000–43,000 with one), so one is the safe choice;
+    ``threads=0`` keeps torch's default. Meant for the demo corpus of 900 procedural motions × 2
+    presets (8.1 h, 6.5 h of it training): 10 epochs take ~8 minutes on two idle threads.
     """
-    return (TrainConfig(epochs=25, batch=32, seq_len=200, lr=2e-3, lr_decay=0.92, threads=threads, seed=seed,
-                        max_seconds=float(max_seconds)),
-            CorrectorConfig(hidden=128))
+    return (TrainConfig(epochs=int(epochs), batch=32, seq_len=200, lr=2e-3, schedule="cosine", lr_min_ratio=0.05,
+                        threads=threads, seed=seed, max_seconds=float(max_seconds)),
+            CorrectorConfig(hidden=96))

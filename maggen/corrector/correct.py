@@ -16,7 +16,7 @@ from ..constants import N_IMUS, ROOT_IMU
 from ..errors import InputError
 from ..features import corrector_inputs
 from .config import WeightingConfig
-from ._frame import features_into, rotate_leaves_into
+from ._frame import stream_frame_into
 from .engine import NumpyCorrectorEngine
 from .model import YawCorrector
 from .weighting import apply_correction, disturbance_weight, frame_dt, leaf_weights, weight_step
@@ -137,6 +137,10 @@ class StreamingCorrector:
         self.dt = 1.0 / float(rate)
         self.w = 0.0
         self._x = np.empty(model.config.n_inputs, np.float32)
+        self._cossin = model.config.head == "cossin"
+        self._gated = bool(weighting.gated)
+        self._lo = float(np.radians(weighting.gate_lo_deg)) if weighting.gated else 0.0
+        self._hi = float(np.radians(weighting.gate_hi_deg)) if weighting.gated else 1.0
 
     def reset(self) -> None:
         self.engine.reset()
@@ -151,17 +155,15 @@ class StreamingCorrector:
         if R_G.shape != (N_IMUS, 3, 3) or acc_G.shape != (N_IMUS, 3) or gyr_G.shape != (N_IMUS, 3):
             raise InputError(f"frame shapes {R_G.shape}, {acc_G.shape}, {gyr_G.shape}; expected (6, 3, 3), "
                              "(6, 3), (6, 3)", "StreamingCorrector.step")
-        features_into(R_G, acc_G, self._x)
-        delta = self.engine.step(self._x)
         self.w = weight_step(self.w, not bool(flags.all()), self.dt if dt is None else float(dt), self.ramp,
                              self.fall)
+        e = self.engine
         R = np.empty_like(R_G)
         a = np.empty_like(acc_G)
         g = np.empty_like(gyr_G)
-        if self.weighting.gated:
-            wl = leaf_weights(np.float64(self.w), delta, self.weighting)
-            # The kernel takes one weight: hand it the weighted angles and w = 1.
-            rotate_leaves_into(R_G, acc_G, gyr_G, wl * delta, 1.0, R, a, g)
-            return Corrected(R, a, g, delta, np.float64(self.w), wl)
-        rotate_leaves_into(R_G, acc_G, gyr_G, delta, self.w, R, a, g)
-        return Corrected(R, a, g, delta, np.float64(self.w), np.full(delta.shape, self.w))
+        delta = np.empty(e.n_leaves)
+        wl = np.empty(e.n_leaves)
+        # One compiled call: features, network, decode, per-leaf weights (gate) and rotation.
+        stream_frame_into(R_G, acc_G, gyr_G, self._x, e.W_in, e.b_in, e._W, e._b, e._xh2, e._c, e._z, e.W_out,
+                          e.b_out, e._out, self._cossin, self.w, self._gated, self._lo, self._hi, delta, wl, R, a, g)
+        return Corrected(R, a, g, delta, np.float64(self.w), wl)

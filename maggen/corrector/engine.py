@@ -1,16 +1,19 @@
-"""A numpy float32 streaming engine for a trained YawCorrector: one frame in, angles out.
+"""A float32 streaming engine for a trained YawCorrector: one frame in, angles out.
 
 torch's ``nn.LSTM`` at batch 1 spends most of its time in per-call overhead (about 1,300 frames/s
 on one core). Here each LSTM layer is one fused matrix–vector product over ``[x; h]`` for all four
 gates, written into preallocated buffers; the input normalisation is folded into the first layer,
-and the three sigmoid gates are pre-scaled by ½ so that one ``tanh`` call serves all four gates
-(σ(z) = ½ + ½·tanh(z/2)). The result matches the torch module to float32 rounding.
+and the three sigmoid gates are pre-scaled by ½ so that one ``tanh`` serves all four gates
+(σ(z) = ½ + ½·tanh(z/2)). The whole step is one compiled call (``_lstm.lstm_step_into``); the
+numpy formulation it replaced is kept as :meth:`NumpyCorrectorEngine.step_raw_numpy`, the
+reference of the tests. The result matches the torch module to float32 rounding.
 """
 from __future__ import annotations
 
 import numpy as np
 import torch
 
+from ._lstm import lstm_step_into
 from .model import YawCorrector, decode_head_np
 
 
@@ -27,6 +30,7 @@ class NumpyCorrectorEngine:
         self.head = c.head
         self.hidden = H = c.hidden
         self.layers = c.lstm_layers
+        self.n_leaves = c.n_leaves
         sd = {k: v.detach().cpu().double().numpy() for k, v in model.state_dict().items()}
         mean, std = sd["x_mean"], sd["x_std"]
         W0, b0 = sd["linear_in.weight"], sd["linear_in.bias"]
@@ -43,12 +47,19 @@ class NumpyCorrectorEngine:
         for layer in range(self.layers):
             Wl = np.concatenate([sd[f"lstm.weight_ih_l{layer}"], sd[f"lstm.weight_hh_l{layer}"]], axis=1)[perm]
             bl = (sd[f"lstm.bias_ih_l{layer}"] + sd[f"lstm.bias_hh_l{layer}"])[perm]
-            self.W.append(np.ascontiguousarray((Wl * scale[:, None]).astype(np.float32)))
+            self.W.append((Wl * scale[:, None]).astype(np.float32))
             self.b.append((bl * scale).astype(np.float32))
+        # Every layer's gate matrix is (4H, 2H) (the input layer has width H too): one stacked
+        # array for the compiled step; self.W / self.b are views of it.
+        self._W = np.ascontiguousarray(np.stack(self.W))
+        self._b = np.ascontiguousarray(np.stack(self.b))
+        self.W = list(self._W)
+        self.b = list(self._b)
         self.W_out = np.ascontiguousarray(sd["linear_out.weight"].astype(np.float32))
         self.b_out = sd["linear_out.bias"].astype(np.float32)
         # Per-layer [input; h] buffers: layer l reads the previous layer's h as its input.
-        self._xh = [np.zeros(2 * H, np.float32) for _ in range(self.layers)]
+        self._xh2 = np.zeros((self.layers, 2 * H), np.float32)
+        self._xh = list(self._xh2)
         self._c = np.zeros((self.layers, H), np.float32)
         self._z = np.empty(4 * H, np.float32)
         self._a = np.empty(H, np.float32)
@@ -73,7 +84,18 @@ class NumpyCorrectorEngine:
         self._c[:] = c
 
     def step_raw(self, x: np.ndarray) -> np.ndarray:
-        """Raw head output (n_outputs,) float32 for one frame of raw features (63,)."""
+        """Raw head output (n_outputs,) float32 for one frame of raw features (63,).
+
+        The returned array is the engine's own buffer, overwritten by the next step.
+        """
+        if x.dtype != np.float32 or not x.flags.c_contiguous:
+            x = np.ascontiguousarray(x, dtype=np.float32)
+        lstm_step_into(x, self.W_in, self.b_in, self._W, self._b, self._xh2, self._c, self._z, self.W_out,
+                       self.b_out, self._out)
+        return self._out
+
+    def step_raw_numpy(self, x: np.ndarray) -> np.ndarray:
+        """:meth:`step_raw` as numpy calls (the formulation the compiled step replaced; same state)."""
         H = self.hidden
         z, a, tmp = self._z, self._a, self._tmp
         xh0 = self._xh[0]

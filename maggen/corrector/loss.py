@@ -29,6 +29,19 @@ def chord(out: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return torch.mean((out[..., :n] - torch.cos(target)) ** 2 + (out[..., n:] - torch.sin(target)) ** 2)
 
 
+def chord_abs(out: torch.Tensor, target: torch.Tensor, eps: float = 1e-6) -> torch.Tensor:
+    """Mean distance (not squared) between the (cos, sin) head output and the target's unit point.
+
+    For unit-norm outputs it is 2|sin(err/2)| ≈ |err|: an L1 loss, whose minimiser is the
+    conditional median rather than the mean — the evaluation scores the mean *absolute* error, and
+    a squared loss lets the few frames with very large errors pull every prediction. ``eps`` (in
+    the square root) keeps the gradient finite at zero error.
+    """
+    n = target.shape[-1]
+    d2 = (out[..., :n] - torch.cos(target)) ** 2 + (out[..., n:] - torch.sin(target)) ** 2
+    return torch.mean(torch.sqrt(d2 + eps))
+
+
 def corrector_loss(name: str, out: torch.Tensor, target: torch.Tensor, head: str) -> torch.Tensor:
     """The training loss ``name`` for raw head output ``out`` and target angles (rad)."""
     from .model import decode_head
@@ -37,6 +50,10 @@ def corrector_loss(name: str, out: torch.Tensor, target: torch.Tensor, head: str
         if head != "cossin":
             return 2.0 * one_minus_cos(decode_head(out, head), target)
         return chord(out, target)
+    if name == "chord_abs":
+        if head != "cossin":
+            return torch.mean(torch.sqrt(2.0 * (1.0 - torch.cos(decode_head(out, head) - target)) + 1e-6))
+        return chord_abs(out, target)
     pred = decode_head(out, head) if head == "cossin" else out
     if name == "wrapped_l2":
         return wrapped_l2(pred, target)

@@ -104,6 +104,7 @@ def validate(model: YawCorrector, ds, idx: np.ndarray, cfg: TrainConfig, device:
         x, y = _stack(ds, idx[b:b + cfg.batch])
         xt, yt = torch.as_tensor(x, device=device), torch.as_tensor(y, device=device)
         out, _ = model(xt)
+        out, yt = out[:, cfg.warmup:], yt[:, cfg.warmup:]
         k = len(x)
         tot_loss += float(corrector_loss(cfg.loss, out, yt, model.config.head)) * k
         tot_err += float(torch.mean(torch.abs(wrap_t(model.decode(out) - yt)))) * k
@@ -133,6 +134,24 @@ def _plot_curve(run: Path, history: list[dict]) -> None:
     fig.tight_layout()
     fig.savefig(run / CURVE, dpi=110)
     plt.close(fig)
+
+
+def learning_rate(cfg: TrainConfig, epoch: int, step: int = 0, n_steps: int = 1) -> float:
+    """Learning rate of optimiser step ``step`` (of ``n_steps``) in epoch ``epoch`` (from 1).
+
+    ``exp``: ``lr · lr_decay^(epoch−1)`` for the whole epoch. ``cosine``: a half cosine from
+    ``lr`` to ``lr · lr_min_ratio`` over the ``epochs`` planned, evaluated per step.
+    """
+    if cfg.schedule == "exp":
+        return cfg.lr * cfg.lr_decay ** (epoch - 1)
+    progress = min(1.0, (epoch - 1 + step / max(n_steps, 1)) / cfg.epochs)
+    lo = cfg.lr * cfg.lr_min_ratio
+    return lo + (cfg.lr - lo) * 0.5 * (1.0 + math.cos(math.pi * progress))
+
+
+def _set_lr(optim: torch.optim.Optimizer, lr: float) -> None:
+    for group in optim.param_groups:
+        group["lr"] = lr
 
 
 def _comparable(cfg: TrainConfig) -> dict:
@@ -217,9 +236,9 @@ def _train(data, run: Path, cfg: TrainConfig, model_config: CorrectorConfig, val
             break
         t0 = time.perf_counter()
         torch.manual_seed(derive_seed(cfg.seed, "dropout", epoch))
-        for group in optim.param_groups:
-            group["lr"] = cfg.lr * cfg.lr_decay ** (epoch - 1)
         idx = rng(cfg.seed, "windows", epoch).permutation(len(tr))[: (cfg.max_windows or len(tr))]
+        n_steps = max(1, math.ceil(len(idx) / cfg.batch))
+        _set_lr(optim, learning_rate(cfg, epoch, 0, n_steps))
         model.train()
         tot, nb, frames = 0.0, 0, 0
         batches = range(0, len(idx), cfg.batch)
@@ -227,11 +246,13 @@ def _train(data, run: Path, cfg: TrainConfig, model_config: CorrectorConfig, val
             from tqdm import tqdm
 
             batches = tqdm(batches, desc=f"epoch {epoch}/{cfg.epochs}", unit="batch", leave=False)
-        for b in batches:
+        for step, b in enumerate(batches):
+            if cfg.schedule != "exp":
+                _set_lr(optim, learning_rate(cfg, epoch, step, n_steps))
             x, y = _stack(tr, idx[b:b + cfg.batch])
             xt, yt = torch.as_tensor(x, device=device), torch.as_tensor(y, device=device)
             out, _ = model(xt)
-            loss = corrector_loss(cfg.loss, out, yt, model_config.head)
+            loss = corrector_loss(cfg.loss, out[:, cfg.warmup:], yt[:, cfg.warmup:], model_config.head)
             optim.zero_grad(set_to_none=True)
             loss.backward()
             if cfg.clip_grad > 0:

@@ -94,3 +94,53 @@ def test_numpy_engine_state_roundtrip_full_size():
     eng2.set_state(h, c)
     np.testing.assert_array_equal(eng2.run(x[25:]), full[25:])
     np.testing.assert_allclose(full, torch_reference(m, x), atol=2e-5)
+
+
+def test_compiled_tanh_within_a_few_float32_ulps():
+    from maggen.corrector._lstm import tanh_into
+
+    x = np.concatenate([np.linspace(-20, 20, 400_001), [0.0, 1e-30, -1e-8, 7.9, 8.1, 1e4]]).astype(np.float32)
+    got = np.empty_like(x)
+    tanh_into(x, got)
+    ref = np.tanh(x.astype(np.float64))
+    err = np.abs(got.astype(np.float64) - ref)
+    assert err.max() < 3e-7
+    assert (err / np.spacing(np.abs(ref).astype(np.float32).clip(1e-30))).max() < 8  # ulps
+    assert np.all(np.abs(got) <= 1.0) and np.all(got[x == 0] == 0.0)
+
+
+@pytest.mark.parametrize("head", ["cossin", "angle"])
+def test_compiled_engine_step_matches_numpy_formulation(head):
+    # the compiled step replaced a sequence of numpy calls; both run on the same state layout
+    m = _model(seed=4, head=head, hidden=96, lstm_layers=3)
+    x = np.random.default_rng(3).normal(size=(150, 63)).astype(np.float32)
+    a, b = NumpyCorrectorEngine(m), NumpyCorrectorEngine(m)
+    ra = np.stack([a.step_raw(xi).copy() for xi in x])
+    rb = np.stack([b.step_raw_numpy(xi).copy() for xi in x])
+    np.testing.assert_allclose(ra, rb, atol=1e-6, rtol=1e-5)
+    for sa, sb in zip(a.state, b.state):
+        np.testing.assert_allclose(sa, sb, atol=1e-6)
+    # a float64 or non-contiguous frame is accepted and gives the same output
+    a.reset()
+    b.reset()
+    x64 = np.asfortranarray(np.repeat(x[:10, :, None], 2, axis=2).astype(np.float64))[:, :, 0]
+    np.testing.assert_allclose(np.stack([a.step_raw(xi).copy() for xi in x64]), ra[:10], atol=1e-6)
+
+
+def test_chord_abs_is_the_absolute_error_for_unit_outputs():
+    from maggen.corrector import chord_abs
+    from maggen.corrector.loss import corrector_loss
+
+    t = torch.tensor([[0.3, -3.1, 1.0]])
+    err = torch.tensor([[0.05, -0.2, 0.0]])
+    p = t + err
+    out = torch.cat([torch.cos(p), torch.sin(p)], -1)
+    want = torch.mean(torch.sqrt(4 * torch.sin(err / 2) ** 2 + 1e-6))       # 2|sin(e/2)| ≈ |e|
+    assert float(chord_abs(out, t)) == pytest.approx(float(want), rel=1e-5)
+    assert float(corrector_loss("chord_abs", out, t, "cossin")) == pytest.approx(float(want), rel=1e-5)
+    # wrap-aware: across the ±π seam the error is the short way round
+    t2, p2 = torch.tensor([[math.pi - 0.01]]), torch.tensor([[-math.pi + 0.01]])
+    out2 = torch.cat([torch.cos(p2), torch.sin(p2)], -1)
+    assert float(chord_abs(out2, t2)) == pytest.approx(0.02, rel=1e-2)
+    # the angle head gives the same value through its decoded angles
+    assert float(corrector_loss("chord_abs", p, t, "angle")) == pytest.approx(float(want), rel=1e-4)

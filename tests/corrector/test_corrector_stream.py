@@ -58,3 +58,22 @@ def test_batched_sequences_of_different_lengths_equal_one_by_one():
             for r in recs]
     out = correct_sequences(m, seqs)
     assert [o.R.shape for o in out] == [(120, 6, 3, 3)] * 3
+
+
+def test_streaming_equals_batch_angle_head_and_float32_frames():
+    # the compiled frame kernel decodes both heads and accepts float32 readings (as read from shards)
+    torch.manual_seed(1)
+    m = YawCorrector(CorrectorConfig(hidden=40, head="angle"))
+    m.set_normalization(np.zeros(63), np.full(63, 0.5))
+    m.eval()
+    rec = synthetic_records(1, T=150, seed=13, variants=("k3",))[0]
+    args = [np.asarray(rec[k], np.float32) for k in ("k3/R_err", "k3/acc_G", "k3/gyr_G")]
+    wc = WeightingConfig(1.5, gate_lo_deg=0.5, gate_hi_deg=2.0)
+    batch = correct_sequence(m, *args, rec["k3/flags"], rec["t"], weighting=wc)
+    sc = StreamingCorrector(m, wc, rate=100.0)
+    frames = [sc.step(R, a, g, f) for R, a, g, f in zip(*args, rec["k3/flags"])]
+    assert frames[0].R.dtype == np.float32
+    np.testing.assert_allclose(np.stack([f.delta for f in frames]), batch.delta, atol=2e-5)
+    np.testing.assert_allclose(np.stack([f.w_leaf for f in frames]), batch.w_leaf, atol=1e-3)
+    for key in ("R", "acc", "gyr"):
+        np.testing.assert_allclose(np.stack([getattr(f, key) for f in frames]), getattr(batch, key), atol=1e-4)

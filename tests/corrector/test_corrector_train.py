@@ -112,3 +112,34 @@ def test_evaluation_report(records, tmp_path):
 def test_time_budget_stops_between_epochs(records, tmp_path):
     res = train(records, tmp_path / "t", TrainConfig(**{**CFG.__dict__, "epochs": 5, "max_seconds": 1e-6}), SMALL)
     assert res.epochs == 1 and (tmp_path / "t" / "best.pt").is_file()
+
+
+def test_learning_rate_schedules():
+    from maggen.corrector.train import learning_rate
+
+    exp = TrainConfig(epochs=4, lr=1e-3, lr_decay=0.5)
+    assert [learning_rate(exp, e, s, 10) for e, s in ((1, 0), (1, 9), (3, 5))] == [1e-3, 1e-3, 2.5e-4]
+    cos = TrainConfig(epochs=4, lr=1e-3, schedule="cosine", lr_min_ratio=0.1)
+    assert learning_rate(cos, 1, 0, 10) == pytest.approx(1e-3)
+    assert learning_rate(cos, 3, 0, 10) == pytest.approx(0.55e-3)           # half way: the mean of the ends
+    assert learning_rate(cos, 4, 10, 10) == pytest.approx(1e-4)             # the end of the last epoch
+    steps = [learning_rate(cos, e, s, 10) for e in range(1, 5) for s in range(10)]
+    assert all(a > b for a, b in zip(steps, steps[1:]))                      # falls at every step
+    with pytest.raises(InputError):
+        TrainConfig(schedule="step")
+    with pytest.raises(InputError):
+        TrainConfig(seq_len=50, warmup=50)
+
+
+def test_cosine_and_warmup_resume_after_budget_stop_equals_uninterrupted(records, tmp_path):
+    cfg = TrainConfig(**{**CFG.__dict__, "epochs": 2, "schedule": "cosine", "warmup": 20})
+    full = train(records, tmp_path / "full", cfg, SMALL)
+    # a budget too small for a second epoch stops after the first; rerunning without it resumes
+    first = train(records, tmp_path / "split", TrainConfig(**{**cfg.__dict__, "max_seconds": 1e-6}), SMALL)
+    assert first.epochs == 1
+    res = train(records, tmp_path / "split", cfg, SMALL)
+    assert _equal(_weights(tmp_path / "full"), _weights(tmp_path / "split"))
+    assert [h["lr"] for h in res.history] == [h["lr"] for h in full.history]
+    # the warm-up frames are left out of the loss: a different warm-up gives different weights
+    train(records, tmp_path / "wu0", TrainConfig(**{**cfg.__dict__, "warmup": 0}), SMALL)
+    assert not _equal(_weights(tmp_path / "full"), _weights(tmp_path / "wu0"))
