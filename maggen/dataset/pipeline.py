@@ -141,28 +141,50 @@ def _plain_params(params) -> dict:
     return {k: plain(v) for k, v in dataclasses.asdict(params).items()}
 
 
-def _fuse_variant(variant: str, raw, mag_norm, neighbour_pos, R_gt, earth, cfg: GenerateConfig, source: str):
-    """``maggen.fusion.fuse`` for one variant: ``k<k>`` = ESKF with the k-nearest detector,
-    ``vqf`` = the VQF backend (its own rejection; the detector is unused).
+def _filter_frame(earth, R_gt, cfg: GenerateConfig):
+    """Where the filters run: ``(h, params, R0)``.
 
     A filter's heading reference is magnetic north (its +X); the world's +X is geographic north.
     The filter therefore runs in the frame turned by the Earth field's heading ``h`` about +Y
     (``h = −declination``), and its estimate is turned back, ``R_world = R_up(h) R_filter``, as a
     capture system does with its heading calibration — otherwise the declination would appear in
-    every yaw error θ. Returns ``(R (T, 6, 3, 3) world frame, flags (T, 6))``.
+    every yaw error θ. ``R0``: the calibrated start in that frame (None: the filter's own TRIAD
+    start, ``filter_init: triad``).
     """
     from .. import fusion
 
     h = float(fusion.heading(earth.vector()))
-    to_world = rot_up(h)
     params = _eskf_params(cfg.eskf_preset, tuple(sorted(cfg.eskf.items())))
-    R0 = to_world.T @ R_gt[0] if cfg.filter_init == "calibrated" else None
-    if variant == "vqf":
-        det, backend = fusion.DetectorParams(k=1, eps=cfg.detector_eps), "vqf"
-    else:
-        det, backend = fusion.DetectorParams(k=int(variant[1:]), eps=cfg.detector_eps), "eskf"
-    res = fusion.fuse(raw.acc, raw.gyr, mag_norm, raw.t, neighbour_pos, params, det, backend=backend,
-                      R0=R0, source=source)
+    R0 = rot_up(h).T @ R_gt[0] if cfg.filter_init == "calibrated" else None
+    return h, params, R0
+
+
+def _fuse_eskf_variants(variants, raw, mag_norm, neighbour_pos, R_gt, earth, cfg: GenerateConfig, source: str):
+    """The ESKF variants ``k<k>`` of a sequence in one call (``maggen.fusion.fuse_variants``: the
+    shared preprocessing once, the samples the variants have in common computed once).
+
+    Returns ``({variant: (R (T, 6, 3, 3) filter frame, flags (T, 6))}, to_world (3, 3))``; the
+    estimates are turned to the world frame (``to_world @ R``, :func:`_filter_frame`) by
+    ``variant_record(..., rotation=to_world)``, in the same pass as the labels.
+    """
+    from .. import fusion
+
+    h, params, R0 = _filter_frame(earth, R_gt, cfg)
+    dets = [fusion.DetectorParams(k=int(v[1:]), eps=cfg.detector_eps) for v in variants]
+    res = fusion.fuse_variants(raw.acc, raw.gyr, mag_norm, raw.t, neighbour_pos, params, dets,
+                               R0=R0, source=source, bias=False)
+    return {v: (r.R, r.flags) for v, r in zip(variants, res)}, rot_up(h)
+
+
+def _fuse_vqf(raw, mag_norm, neighbour_pos, R_gt, earth, cfg: GenerateConfig, source: str):
+    """Variant ``vqf``: ``maggen.fusion.fuse`` with the VQF backend (its own rejection; the
+    detector is unused), in the frame of :func:`_filter_frame`. Returns ``(R (T, 6, 3, 3) world
+    frame, flags (T, 6))``."""
+    from .. import fusion
+
+    h, params, R0 = _filter_frame(earth, R_gt, cfg)
+    res = fusion.fuse(raw.acc, raw.gyr, mag_norm, raw.t, neighbour_pos, params,
+                      fusion.DetectorParams(k=1, eps=cfg.detector_eps), backend="vqf", R0=R0, source=source)
     return _turn_up(h, np.asarray(res.R, dtype=np.float64)), np.asarray(res.flags, dtype=bool)
 
 
@@ -172,25 +194,6 @@ def _turn_up(h: float, R: np.ndarray) -> np.ndarray:
     n = R.size // 9
     rows = R.reshape(n, 3, 3).transpose(1, 0, 2).reshape(3, 3 * n)
     return np.ascontiguousarray((rot_up(h) @ rows).reshape(3, n, 3).transpose(1, 0, 2)).reshape(R.shape)
-
-
-def _fuse_eskf_variants(variants, raw, mag_norm, neighbour_pos, R_gt, earth, cfg: GenerateConfig, source: str):
-    """The ESKF variants ``k<k>`` of a sequence in one call (``maggen.fusion.fuse_variants``: the
-    shared preprocessing once, the samples the variants have in common computed once).
-
-    Returns ``({variant: (R (T, 6, 3, 3) filter frame, flags (T, 6))}, to_world (3, 3))``; the
-    estimates are turned to the world frame (``to_world @ R``, see :func:`_fuse_variant`) by
-    ``variant_record(..., rotation=to_world)``, in the same pass as the labels.
-    """
-    from .. import fusion
-
-    to_world = rot_up(float(fusion.heading(earth.vector())))
-    params = _eskf_params(cfg.eskf_preset, tuple(sorted(cfg.eskf.items())))
-    R0 = to_world.T @ R_gt[0] if cfg.filter_init == "calibrated" else None
-    dets = [fusion.DetectorParams(k=int(v[1:]), eps=cfg.detector_eps) for v in variants]
-    res = fusion.fuse_variants(raw.acc, raw.gyr, mag_norm, raw.t, neighbour_pos, params, dets,
-                               R0=R0, source=source, bias=False)
-    return {v: (r.R, r.flags) for v, r in zip(variants, res)}, to_world
 
 
 # --- the job ------------------------------------------------------------------------------------
@@ -351,8 +354,8 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
                     R_err, _ = naive_orientations(R_gt, rate, seeds["naive"], cfg.naive_rw_deg, cfg.naive_init_deg)
                     # No detector in the naive synthesis: nothing is ever flagged as disturbed.
                     flags = np.ones((T, 6), dtype=bool)
-                else:
-                    R_err, flags = _fuse_variant(v, raw, mag_norm, neighbour_pos, R_gt, earth, cfg, job.seq_id)
+                else:  # vqf (the ESKF variants ran above)
+                    R_err, flags = _fuse_vqf(raw, mag_norm, neighbour_pos, R_gt, earth, cfg, job.seq_id)
         with timer("labels"):
             # no corrector inputs: a derived key (record.DERIVED_KEYS), computed on read
             for key, value in variant_record(R_err, flags, R_gt, acc, gyr, GRAVITY, rotation=rotation).items():
