@@ -150,3 +150,25 @@ def test_turn_up_equals_the_matrix_product():
 
     R = np.random.default_rng(3).standard_normal((37, 6, 3, 3))
     np.testing.assert_allclose(_turn_up(-0.61, R), rot_up(-0.61) @ R, rtol=0, atol=1e-14)
+
+
+def test_vqf_variant_runs_in_the_world_frame(tmp_path):
+    """The VQF backend runs in the magnetic-north frame and is turned back like the ESKF: in a clean
+    field both track the true heading, with no declination offset in θ."""
+    from maggen.scene import Scene
+
+    _write_motions(tmp_path / "motions", n=1)
+    for seed in range(3, 20):  # a scene whose declination would show if the turn-back were missing
+        out = tmp_path / f"vqf{seed}"
+        assert generate(_cfg(tmp_path, out, seed=seed, scenes=("clean",), fusion_variants=("k1", "vqf"))).ok
+        r = ShardReader(out)
+        sid = r.ids()[0]
+        declination = Scene.from_yaml(r.attrs(sid)["scene"]).earth.declination_deg
+        if abs(declination) > 4.0:
+            break
+    assert abs(declination) > 4.0
+    rec = r.read(sid)
+    for v in ("k1", "vqf"):
+        theta = np.degrees(np.median(np.abs(rec[f"{v}/theta"][100:])))
+        assert theta < 0.5 * abs(declination), (v, theta, declination)
+    np.testing.assert_array_equal(rec["vqf/inputs"], corrector_inputs(rec["vqf/R_err"], rec["vqf/acc_G"]))
