@@ -42,20 +42,9 @@ def features_into(R, acc, out):
 
 
 @njit(cache=True)
-def rotate_leaves_into(R, acc, gyr, delta, w, R_out, acc_out, gyr_out):
-    """R_up(−wΔ_k) applied to leaf k's R, acc, gyr; the root copied. Outputs written in place."""
-    for k in range(6):
-        if k == _ROOT:
-            c, s = 1.0, 0.0
-        else:
-            ang = -w * delta[k]
-            c, s = math.cos(ang), math.sin(ang)
-        _rotate_one(R, acc, gyr, k, c, s, R_out, acc_out, gyr_out)
-
-
-@njit(cache=True)
 def rotate_leaves_weighted_into(R, acc, gyr, delta, wl, R_out, acc_out, gyr_out):
-    """As :func:`rotate_leaves_into` with one weight per leaf: R_up(−wl_k·Δ_k)."""
+    """R_up(−wl_k·Δ_k) applied to leaf k's R, acc, gyr (one weight per IMU slot; the root is
+    copied). Outputs written in place."""
     for k in range(6):
         if k == _ROOT:
             c, s = 1.0, 0.0

@@ -92,7 +92,7 @@ def test_frame_inputs_match_corrector_inputs():
 
 
 def test_compiled_frame_kernels_match_numpy():
-    from maggen.corrector._frame import features_into, rotate_leaves_into
+    from maggen.corrector._frame import features_into, rotate_leaves_weighted_into
 
     R, a, g, delta, w = _random_readings(T=4, seed=3)
     ref_x = corrector_inputs(R, a)
@@ -102,7 +102,7 @@ def test_compiled_frame_kernels_match_numpy():
         features_into(R[t], a[t], x)
         np.testing.assert_allclose(x, ref_x[t], atol=1e-6)
         out = np.empty_like(R[t]), np.empty_like(a[t]), np.empty_like(g[t])
-        rotate_leaves_into(R[t], a[t], g[t], delta[t], w[t], *out)
+        rotate_leaves_weighted_into(R[t], a[t], g[t], delta[t], np.full(6, w[t]), *out)
         for got, ref in zip(out, (Rc[t], ac[t], gc[t])):
             np.testing.assert_allclose(got, ref, atol=1e-12)
 
