@@ -11,7 +11,8 @@ Crash safety (docs/generate.md, "Resuming"):
    worker finished first.
 3. On start, leftovers are cleaned up: temp files are deleted, shards the manifest does not name
    are deleted (their parts still exist), parts the manifest already names are deleted, and so
-   are incomplete parts (truncated by a machine crash; their jobs run again). Jobs that
+   are damaged parts (truncated, or not matching their content checksum, after a machine crash;
+   their jobs run again). Jobs that
    are in the manifest or have a part are skipped.
 """
 from __future__ import annotations
@@ -33,8 +34,8 @@ from .manifest import CONFIG_NAME, MANIFEST_NAME, Manifest
 from .pipeline import MotionFailure, StageTimer, run_job
 from .record import SCHEMA_VERSION
 from .synthetic import synthetic_job
-from .shards import (PART_SUFFIX, Compression, OutputError, part_is_complete, publish_shard, record_checksum,
-                     write_part, write_shard)
+from .shards import (PART_SUFFIX, Compression, OutputError, _release_scratch, part_is_complete, publish_shard,
+                     read_part, record_checksum, write_part, write_shard)
 
 PARTS_DIR = "_parts"
 
@@ -134,12 +135,13 @@ def manifest_entry(a: dict) -> dict:
 
 def work(job: Job, cfg: GenerateConfig, out: str) -> JobResult:
     """Run one job and write its part file. Runs in a worker (module-level: picklable)."""
-    if cfg.pipeline == "full":
-        warm_up()
     t0 = time.perf_counter()
     timer = StageTimer()
     res = JobResult(job.seq_id, job.split)
     try:
+        if cfg.pipeline == "full":
+            warm_up()
+            t0 = time.perf_counter()  # the first job's warm-up is not its time
         rec, attrs = (synthetic_job if cfg.pipeline == "synthetic" else run_job)(job, cfg, timer)
         with timer("checksum"):
             attrs["checksum"] = record_checksum(rec)
@@ -259,10 +261,22 @@ def _recover(out: Path, manifest: Manifest) -> None:
         if p.resolve() not in listed:
             p.unlink()
     for p in (out / PARTS_DIR).glob(f"*/*{PART_SUFFIX}"):
-        if p.stem in manifest.sequences or not part_is_complete(p):  # incomplete: the job reruns
+        if p.stem in manifest.sequences or not _part_is_intact(p):  # damaged: the job reruns
             p.unlink()
     for p in (out / PARTS_DIR).glob("*/*.h5"):  # schema 2.0 parts (one-sequence HDF5): rerun
         p.unlink()
+
+
+def _part_is_intact(path: Path) -> bool:
+    """A part left by an earlier run is whole and its arrays match its content checksum (parts are
+    not fsynced: after a machine crash a part can be truncated, or hold stale blocks)."""
+    if not part_is_complete(path):
+        return False
+    try:
+        part = read_part(path)
+    except (InputError, OSError):
+        return False
+    return record_checksum(part.record) == part.attrs.get("checksum")
 
 
 class _Packer:
@@ -292,6 +306,7 @@ class _Packer:
             self.next_number[e["split"]] = max(self.next_number.get(e["split"], 0), n)
         self.committer = ThreadPoolExecutor(max_workers=1, thread_name_prefix="maggen-commit")
         self.pending: list = []
+        self.failed_commit = False  # set by the commit thread: later commits are dropped
 
     def add(self, res: JobResult) -> None:
         if res.failure or res.fatal:
@@ -309,10 +324,17 @@ class _Packer:
     def close(self, wait: bool = True) -> None:
         """Wait for the outstanding commits (``wait``) and raise the first failure."""
         self.committer.shutdown(wait=wait)
+        _release_scratch()
         if wait:
             self._check_commits()
 
-    def _check_commits(self) -> None:
+    def _check_commits(self, keep: int | None = None) -> None:
+        """Raise the first failed commit; with ``keep``, first wait until at most ``keep`` are
+        outstanding (back-pressure: a slow disk must not pile up shards written but not committed)."""
+        if keep is not None:
+            while len([f for f in self.pending if not f.done()]) > keep:
+                self.pending[0].exception()  # waits for the oldest
+                self._check_commits()
         still = []
         for fut in self.pending:
             if fut.done():
@@ -359,11 +381,20 @@ class _Packer:
         for j in jobs:
             self.size.pop(j.seq_id, None)
         self.pending.append(self.committer.submit(self._commit, split, rel, tmp, path, entries, parts))
+        self._check_commits(keep=2)
 
     def _commit(self, split: str, rel: str, tmp: Path, path: Path, entries: dict, parts: list[Path]) -> None:
         # the order is the crash-safety argument: shard renamed, then the manifest names it, then
-        # its parts go
-        checksum = publish_shard(tmp, path, with_checksum=True)
+        # its parts go. After a failed commit the later ones are dropped (their parts stay), so a
+        # resume packs the same shards in the same order as an uninterrupted run.
+        if self.failed_commit:
+            tmp.unlink(missing_ok=True)
+            return
+        try:
+            checksum = publish_shard(tmp, path, with_checksum=True)
+        except BaseException:
+            self.failed_commit = True
+            raise
         self.manifest.shards[rel] = {"split": split, "checksum": checksum,
                                      "bytes": path.stat().st_size, "sequences": list(entries)}
         self.manifest.sequences.update(entries)
@@ -444,7 +475,8 @@ def _generate(cfg: GenerateConfig, out: Path, t0: float) -> Summary:
     else:
         manifest = Manifest(config_sha256=cfg.fingerprint(), rate=float(cfg.rate))
     _recover(out, manifest)
-    # part sizes are uncompressed: a shard ends up at most shard_size_mb
+    # part sizes are the uncompressed arrays: a shard of several sequences stays near or under
+    # shard_size_mb (a single longer sequence gets a shard of its own)
     packer = _Packer(out, jobs, manifest, float(cfg.shard_size_mb) * 1e6, compression_of(cfg))
     todo, resumed = [], 0
     for j in jobs:

@@ -1,13 +1,14 @@
 """HDF5 shard files: writing one record, reading it back, sealing parts into shards atomically.
 
-Layout (docs/format.md, schema 2): ``/sequences/<sequence id>/`` holds ``t``, two float32
+Layout (docs/format.md, schema 3): ``/sequences/<sequence id>/`` holds ``t``, two float32
 *column blocks* (``_f32``: the noisy signals and rotations, stored contiguous; ``_f32z``: the
 smooth arrays, compressed) and per variant ``<variant>/_f32`` and ``<variant>/flags``. A block is a
-``(T, C)`` dataset whose ``columns`` attribute maps each record key to its columns, so a
-sequence with two variants is 7 datasets instead of 26, and its attributes one JSON object (h5py's
-fixed cost per dataset and attribute was a large part of the write, with the lzf codec; Blosc-LZ4
-is the default codec now). :func:`read_sequence` gives back the record's keys from either layout
-(schema 1 stored one dataset per key).
+``(T, C)`` dataset; the group's ``layout`` attribute maps each record key to its block and
+columns, and its ``attrs`` attribute holds the sequence attributes as one JSON object (h5py's
+fixed cost per dataset and attribute was a large part of the write). Derived keys
+(``<v>/inputs``) are not stored: :func:`read_sequence` computes them, and gives back the same
+record from every schema (1: one dataset per key; 2: a ``columns`` attribute per block and the
+inputs stored).
 
 A *part* is one finished sequence in a plain binary file (:func:`write_part`), written by the job
 that made it; :func:`seal_shard` writes parts into a shard — the only HDF5 write of a sequence.
@@ -283,6 +284,12 @@ class _Scratch:
 _LOCAL = threading.local()
 
 
+def _release_scratch() -> None:
+    """Drop this thread's write-path buffers (after a run: they are only worth keeping between
+    the sequences of one run)."""
+    _LOCAL.scratch = None
+
+
 def _thread_scratch() -> _Scratch:
     s = getattr(_LOCAL, "scratch", None)
     if s is None:
@@ -392,6 +399,29 @@ class Part:
     attrs: dict
 
 
+def _part_header(f, size: int) -> tuple[dict, int]:
+    """(header, offset of the data) of an open part file; ValueError if it is not a whole part
+    header. The header length is checked against the file size before it is read (a corrupt
+    length must not ask for exabytes)."""
+    lead = f.read(len(_PART_MAGIC) + 8)
+    if len(lead) < len(_PART_MAGIC) + 8 or lead[:len(_PART_MAGIC)] != _PART_MAGIC:
+        raise ValueError("bad magic: not a maggen part file")
+    n = int.from_bytes(lead[len(_PART_MAGIC):], "little")
+    if n > size - len(lead):
+        raise ValueError(f"header of {n} bytes in a file of {size}")
+    head = json.loads(f.read(n))
+    if not isinstance(head, dict) or not isinstance(head.get("arrays"), list):
+        raise ValueError("header without an array table")
+    return head, len(lead) + n
+
+
+def _array_end(dtype, shape, offset) -> int:
+    n = math.prod(int(x) for x in shape)
+    if n < 0 or int(offset) < 0 or n > 1 << 48:
+        raise ValueError(f"array of shape {shape} at offset {offset}")
+    return int(offset) + n * np.dtype(dtype).itemsize
+
+
 def part_is_complete(path: str | Path) -> bool:
     """Whether a part file holds its whole header and every array (reads the header only): a part
     truncated by a machine crash (parts are not fsynced) is found before it is packed."""
@@ -399,15 +429,10 @@ def part_is_complete(path: str | Path) -> bool:
     try:
         size = path.stat().st_size
         with open(path, "rb") as f:
-            lead = f.read(len(_PART_MAGIC) + 8)
-            if lead[:len(_PART_MAGIC)] != _PART_MAGIC or len(lead) < len(_PART_MAGIC) + 8:
-                return False
-            n = int.from_bytes(lead[len(_PART_MAGIC):], "little")
-            head = json.loads(f.read(n))
-        end = max((off + int(np.prod(shape, dtype=np.int64)) * np.dtype(dt).itemsize
-                   for _k, dt, shape, off in head["arrays"]), default=0)
-        return len(lead) + n + end <= size
-    except (OSError, ValueError, KeyError, TypeError):
+            head, base = _part_header(f, size)
+        end = max((_array_end(dt, shape, off) for _k, dt, shape, off in head["arrays"]), default=0)
+        return base + end <= size
+    except (OSError, ValueError, KeyError, TypeError, OverflowError):
         return False
 
 
@@ -421,25 +446,20 @@ def read_part(path: str | Path, _scratch: "_Scratch | None" = None) -> Part:
     path = Path(path)
     size = path.stat().st_size
     with open(path, "rb", buffering=0) as f:
-        lead = f.read(len(_PART_MAGIC) + 8)
-        if len(lead) < len(_PART_MAGIC) + 8 or lead[:len(_PART_MAGIC)] != _PART_MAGIC:
-            raise InputError("not a maggen part file (bad magic)", str(path))
-        n = int.from_bytes(lead[len(_PART_MAGIC):], "little")
         try:
-            head = json.loads(f.read(n))
-            base = len(lead) + n
+            head, base = _part_header(f, size)
             record = {}
             for key, dtype, shape, offset in head["arrays"]:
+                if base + _array_end(dtype, shape, offset) > size:
+                    raise ValueError(f"array {key!r} runs past the end of the file")
                 arr = (np.empty(shape, np.dtype(dtype)) if _scratch is None
                        else _scratch.array(f"part:{key}", shape, np.dtype(dtype)))
-                if base + offset + arr.nbytes > size:
-                    raise ValueError(f"array {key!r} runs past the end of the file")
                 f.seek(base + offset)
                 if arr.nbytes and f.readinto(arr.reshape(-1).view(np.uint8)) != arr.nbytes:
                     raise ValueError(f"array {key!r} is truncated")
                 record[key] = arr
             return Part(str(head["id"]), head.get("split"), record, dict(head["attrs"]))
-        except (ValueError, KeyError, TypeError) as e:
+        except (ValueError, KeyError, TypeError, OverflowError) as e:
             raise InputError(f"corrupt part file ({e})", str(path)) from None
 
 

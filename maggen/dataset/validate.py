@@ -47,7 +47,7 @@ def validate_dataset(root: str | Path, check_data: bool = True) -> list[str]:
         rel = p.relative_to(root).as_posix()
         if rel not in listed:
             problems.append(f"{rel}: shard not listed in the manifest")
-    parts = sorted((root / "_parts").glob(f"*/*{PART_SUFFIX}"))
+    parts = sorted((root / "_parts").glob(f"*/*{PART_SUFFIX}")) + sorted((root / "_parts").glob("*/*.h5"))  # .h5: 2.0
     if parts:
         problems.append(f"unfinished run: {len(parts)} finished sequence(s) not yet packed into shards "
                         f"(rerun the same generate command)")
@@ -102,7 +102,10 @@ def validate_dataset(root: str | Path, check_data: bool = True) -> list[str]:
 def _check_sequence(g: h5py.Group, entry: dict, where: str, major: str = _major(SCHEMA_VERSION)) -> list[str]:
     problems = []
     a = sequence_attrs(g)
-    missing = [k for k in REQUIRED_ATTRS if k not in a]
+    # schemas 1 and 2 named the input's hash motion_sha256
+    required = REQUIRED_ATTRS if major not in ("1", "2") else tuple(
+        "motion_sha256" if k == "motion_checksum" else k for k in REQUIRED_ATTRS)
+    missing = [k for k in required if k not in a]
     if missing:
         problems.append(f"{where}: attributes missing: {', '.join(missing)}")
     try:

@@ -1,8 +1,9 @@
 """torch ``Dataset`` of fixed-length windows of corrector inputs and labels.
 
-The 63 inputs are precomputed at write time (``<variant>/inputs``), so reading is a slice copy:
-with ``preload=True`` (default) the split's inputs and labels are decompressed once into two
-contiguous arrays and every window is a view of them.
+The 63 inputs are the derived key ``<variant>/inputs``, computed by ``read_sequence`` from the
+stored ``R_err`` and ``acc_G`` (schema 2 files stored them): with ``preload=True`` (default) the
+split's inputs and labels are read once into two contiguous arrays and every window is a view of
+them.
 """
 from __future__ import annotations
 

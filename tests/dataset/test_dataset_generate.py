@@ -320,3 +320,33 @@ def test_resuming_a_folder_of_another_schema_major_is_refused(tmp_path, synth_cf
     (out / "manifest.json").write_text(json.dumps(m))
     with pytest.raises(InputError, match="schema 2.1"):
         generate(synth_cfg(out, procedural=1, scene_variants=1, scenes=("office",)))
+
+
+def test_a_failed_commit_drops_the_later_ones_and_resume_gives_the_same_shards(tmp_path, monkeypatch, synth_cfg):
+    import maggen.dataset.runner as runner
+
+    real = runner.publish_shard
+    calls = []
+
+    def fail_first(tmp, path, with_checksum=False):
+        calls.append(path)
+        if len(calls) == 1:  # a slow failure: the next shards are sealed and queued meanwhile
+            time.sleep(0.5)
+            Path(tmp).unlink(missing_ok=True)
+            raise OutputError(f"{path}: cannot write output (input/output error)")
+        return real(tmp, path, with_checksum)
+
+    cfg = synth_cfg(tmp_path / "o", procedural=30, scene_variants=1, scenes=("office",), split="train",
+                    shard_size_mb=0.5)
+    monkeypatch.setattr(runner, "publish_shard", fail_first)
+    with pytest.raises(OutputError, match="input/output error"):
+        generate(cfg)
+    m = Manifest.load(tmp_path / "o") if (tmp_path / "o" / "manifest.json").exists() else None
+    assert m is None or not m.shards  # nothing after the failed shard was committed
+    monkeypatch.setattr(runner, "publish_shard", real)
+    assert generate(cfg).ok
+    ref = _ref_manifest(tmp_path, cfg)
+    got = Manifest.load(tmp_path / "o")
+    assert {r: e["sequences"] for r, e in got.shards.items()} == {r: e["sequences"] for r, e in ref.shards.items()}
+    assert len(ref.shards) >= 3
+    assert validate_dataset(tmp_path / "o") == []

@@ -66,6 +66,14 @@ def test_part_round_trip_is_exact_and_corruption_is_named(tmp_path, rec):
     (tmp_path / "x.part").write_bytes(b"\x89HDF" + blob[4:])
     with pytest.raises(InputError, match="bad magic"):
         read_part(tmp_path / "x.part")
+    from maggen.dataset.shards import part_is_complete
+
+    assert part_is_complete(p) and not part_is_complete(tmp_path / "short.part")
+    for n in (2**64 - 1, 2**40):  # a corrupt header length: refused, not read
+        (tmp_path / "len.part").write_bytes(blob[:12] + n.to_bytes(8, "little") + blob[20:])
+        assert not part_is_complete(tmp_path / "len.part")
+        with pytest.raises(InputError, match="header of"):
+            read_part(tmp_path / "len.part")
     with pytest.raises(InputError, match="k3/delta"):  # the record is checked before anything is written
         write_part(tmp_path / "b.part", "b", {**rec, "k3/delta": rec["k3/delta"][:, :4]}, attrs)
     assert not (tmp_path / "b.part").exists()
