@@ -21,9 +21,11 @@ the floor for a given body with :func:`maggen.motion.align_to_floor`.
 """
 from __future__ import annotations
 
-import mmap
+import lzma
 import os
+import struct
 import zipfile
+import zlib
 from pathlib import Path
 
 import numpy as np
@@ -32,7 +34,7 @@ from numba import njit
 from ..constants import N_JOINTS, ZUP_TO_YUP
 from ..errors import InputError
 from ..rotations import exp_so3, log_so3
-from ._npz import ZIP_MAGICS, NpzView
+from ._npz import ZIP_MAGICS, NpzView, PickleRefused
 from .._rotkernels import premultiply_rotvecs
 from .clip import GENDERS, Motion
 
@@ -47,12 +49,14 @@ _N_BETAS_OUT = 16
 def _get(npz, key: str, src: str) -> np.ndarray:
     try:
         return npz[key]
-    except zipfile.BadZipFile as e:  # truncated member, failed CRC-32
-        raise InputError(f"key '{key}' is corrupt ({e})", src) from None
     except InputError:
         raise
-    except ValueError as e:  # object arrays need pickle, which we never allow
+    except PickleRefused as e:  # object arrays need pickle, which we never allow
         raise InputError(f"key '{key}' cannot be read without pickle ({e}); expected a plain array", src) from None
+    except (zipfile.BadZipFile, ValueError, TypeError, IndexError, OverflowError, struct.error, zlib.error,
+            lzma.LZMAError, EOFError, OSError, NotImplementedError, RuntimeError, MemoryError) as e:
+        # truncated member, failed CRC-32, malformed .npy header, corrupt compressed stream, ...
+        raise InputError(f"key '{key}' is corrupt ({e})", src) from None
 
 
 def _numeric(a: np.ndarray, key: str, src: str, shape_desc: str, copy: bool = True) -> np.ndarray:
@@ -157,8 +161,8 @@ def load_amass(path: str | Path, *, hands: str = "first_finger", hasher=None) ->
     hasher : optional object with ``update(buffer)`` (``hashlib.sha256()``, ``xxhash.xxh3_128()``,
         ...), fed the whole file's bytes: the file's checksum without a second read.
 
-    The file is memory-mapped, not copied; the arrays are parsed from its bytes without copies
-    (the zip CRC-32 of each member is checked).
+    The file is read once into a buffer; the arrays are parsed from its bytes without further
+    copies (the zip CRC-32 of each member is checked).
 
     Raises
     ------
@@ -177,9 +181,14 @@ def load_amass(path: str | Path, *, hands: str = "first_finger", hasher=None) ->
         raise InputError(f"not a readable .npz archive ({type(e).__name__}: {e})", src) from None
     with fh:
         try:
-            # A map, not a read: the page cache is not copied, and only the pages read are touched.
-            data = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ) if os.fstat(fh.fileno()).st_size else b""
-        except (OSError, ValueError) as e:
+            # One read into a buffer we own, then views into it (NpzView). Not a memory map: a
+            # mapped file that shrinks or fails to page in kills the process with SIGBUS, which
+            # no handler can turn into a reported, skipped motion.
+            size = os.fstat(fh.fileno()).st_size
+            data = bytearray(size)
+            if fh.readinto(data) != size:
+                raise OSError("the file changed size while it was read")
+        except (OSError, ValueError, MemoryError) as e:
             raise InputError(f"not a readable .npz archive ({type(e).__name__}: {e})", src) from None
         if hasher is not None:
             hasher.update(data)

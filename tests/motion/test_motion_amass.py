@@ -225,3 +225,21 @@ def test_zup_root_conversion_matches_the_numpy_formula(tmp_path):
     want = log_so3(ZUP_TO_YUP @ exp_so3(smpl[:, 0]))
     np.testing.assert_allclose(exp_so3(m.poses[:, 0]), exp_so3(want), atol=1e-14)
     np.testing.assert_allclose(m.poses[:, 1:], smpl[:, 1:], atol=0)
+
+
+@pytest.mark.parametrize("member", [
+    b"\x93NUMPY",                                                        # cut after the magic
+    b"\x93NUMPY\x01\x00" + (60).to_bytes(2, "little") + b"{'descr': '<x8', 'fortran_order': False, 'shape': (3, 72), }".ljust(60) + b"\0" * 64,
+    b"\x93NUMPY\x01\x00" + (90).to_bytes(2, "little") + b"{'descr': '<f8', 'fortran_order': False, 'shape': (99999999999999999999, 72), }".ljust(90),
+    b"\x93NUMPY\x01\x00" + (40).to_bytes(2, "little") + b"{'descr': '<f8', 'fortran_order': Fa".ljust(40),  # cut header
+    b"\x93NUMPY\x02\x00\x10",                                            # a version 2 header cut short
+])
+def test_a_malformed_npy_member_is_an_input_error(tmp_path, member):
+    import zipfile
+
+    p = tmp_path / "bad.npz"
+    with zipfile.ZipFile(p, "w") as z:
+        z.writestr("poses.npy", member)
+        z.writestr("trans.npy", b"")
+    with pytest.raises(InputError, match=r"bad\.npz: key 'poses' is corrupt"):
+        load_amass(p)
