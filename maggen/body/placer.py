@@ -36,7 +36,7 @@ class Trajectory:
     R_GS: np.ndarray
     pos: np.ndarray
     joints: np.ndarray
-    joint_rot: np.ndarray
+    joint_rot: np.ndarray | None
     rate: float
 
     @property
@@ -44,19 +44,22 @@ class Trajectory:
         return len(self.pos)
 
     def save(self, path: str | Path) -> None:
-        """Write an ``.npz`` (float32 arrays, plus ``rate`` and ``imu_names``)."""
+        """Write an ``.npz`` (float32 arrays, plus ``rate`` and ``imu_names``; ``joint_rot`` only
+        when the trajectory has it, ``place(..., joint_rot=False)`` leaves it None)."""
+        extra = {} if self.joint_rot is None else {"joint_rot": self.joint_rot.astype(np.float32)}
         np.savez(path, R_GS=self.R_GS.astype(np.float32), pos=self.pos.astype(np.float32),
-                 joints=self.joints.astype(np.float32), joint_rot=self.joint_rot.astype(np.float32),
-                 rate=np.float64(self.rate), imu_names=np.array(IMU_NAMES))
+                 joints=self.joints.astype(np.float32), rate=np.float64(self.rate),
+                 imu_names=np.array(IMU_NAMES), **extra)
 
     @classmethod
     def load(cls, path: str | Path) -> "Trajectory":
         """Read what :meth:`save` wrote (arrays as float64)."""
         with np.load(path, allow_pickle=False) as d:
-            missing = {"R_GS", "pos", "joints", "joint_rot", "rate"} - set(d.files)
+            missing = {"R_GS", "pos", "joints", "rate"} - set(d.files)
             if missing:
                 raise InputError(f"missing keys {sorted(missing)}", str(path))
-            return cls(*(d[k].astype(np.float64) for k in ("R_GS", "pos", "joints", "joint_rot")),
+            joint_rot = d["joint_rot"].astype(np.float64) if "joint_rot" in d.files else None
+            return cls(*(d[k].astype(np.float64) for k in ("R_GS", "pos", "joints")), joint_rot,
                        rate=float(d["rate"]))
 
 

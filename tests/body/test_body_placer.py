@@ -147,6 +147,11 @@ def test_motion_object_form_and_trajectory_round_trip(body, tmp_path):
     np.testing.assert_allclose(c.pos, a.pos, atol=1e-5)
     np.testing.assert_allclose(c.R_GS, a.R_GS, atol=1e-6)
     assert c.rate == 120.0 and c.joints.shape == (50, 24, 3) and c.joint_rot.shape == (50, 24, 3, 3)
+    lean = place(Smooth.rot, Smooth.trans, 120.0, body, joint_rot=False)  # what generation keeps
+    lean.save(tmp_path / "lean.npz")
+    d = Trajectory.load(tmp_path / "lean.npz")
+    assert d.joint_rot is None
+    np.testing.assert_allclose(d.pos, a.pos, atol=1e-5)
 
 
 def test_bad_placer_input_raises(body):
