@@ -25,14 +25,17 @@ _A11 = np.float32(2.00018790482477e-13)
 _A13 = np.float32(-2.76076847742355e-16)
 _B0 = np.float32(4.89352518554385e-03)
 _B2 = np.float32(2.26843463243900e-03)
+#: LLVM's fast-math flags without ``nnan``/``ninf``: sums may be reassociated (vectorised), but a
+#: NaN in the input must come out as NaN, as in the batch (torch) path, not vanish in a comparison.
+_FAST = {"reassoc", "contract", "nsz", "arcp", "afn"}
 _B4 = np.float32(1.18534705686654e-04)
 _B6 = np.float32(1.19825839466702e-06)
 
 
-@njit(cache=True, nogil=True, fastmath=True, inline="always")
+@njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy", inline="always")
 def _tanh(x):
     """float32 tanh of a float32 scalar (rational approximation, branch-free, vectorisable)."""
-    x = min(max(x, -_CLAMP), _CLAMP)
+    x = -_CLAMP if x < -_CLAMP else (_CLAMP if x > _CLAMP else x)  # two selects: NaN stays NaN
     x2 = x * x
     p = x2 * _A13 + _A11
     p = x2 * p + _A9
@@ -47,14 +50,14 @@ def _tanh(x):
     return p / q
 
 
-@njit(cache=True, nogil=True, fastmath=True)
+@njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
 def tanh_into(x, out):
     """out[i] = tanh(x[i]) for float32 arrays (1-D); the kernel's tanh, exposed for tests."""
     for i in range(x.shape[0]):
         out[i] = _tanh(x[i])
 
 
-@njit(cache=True, nogil=True, fastmath=True)
+@njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
 def _matvec_into(W, x, b, out):
     """out = W x + b, W (n, m) C-contiguous float32, x (m,), b (n,)."""
     n, m = W.shape
@@ -65,7 +68,7 @@ def _matvec_into(W, x, b, out):
         out[i] = s + b[i]
 
 
-@njit(cache=True, nogil=True, fastmath=True)
+@njit(cache=True, nogil=True, fastmath=_FAST, error_model="numpy")
 def lstm_step_into(x, W_in, b_in, W, b, xh, c, z, W_out, b_out, out):
     """One frame of the network, all float32, state updated in place.
 
@@ -83,7 +86,7 @@ def lstm_step_into(x, W_in, b_in, W, b, xh, c, z, W_out, b_out, out):
         for j in range(n_in):
             s += W_in[i, j] * x[j]
         s += b_in[i]
-        xh[0, i] = s if s > np.float32(0.0) else np.float32(0.0)
+        xh[0, i] = np.float32(0.0) if s <= np.float32(0.0) else s  # ReLU that keeps NaN
     half = np.float32(0.5)
     for layer in range(L):
         _matvec_into(W[layer], xh[layer], b[layer], z)

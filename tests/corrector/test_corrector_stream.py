@@ -77,3 +77,18 @@ def test_streaming_equals_batch_angle_head_and_float32_frames():
     np.testing.assert_allclose(np.stack([f.w_leaf for f in frames]), batch.w_leaf, atol=1e-3)
     for key in ("R", "acc", "gyr"):
         np.testing.assert_allclose(np.stack([getattr(f, key) for f in frames]), getattr(batch, key), atol=1e-4)
+
+
+def test_a_nan_frame_is_nan_in_streaming_as_in_batch():
+    """A dropped sample (NaN) must not turn into a plausible correction in the compiled step."""
+    m = _model()
+    rec = synthetic_records(1, T=40, seed=5, variants=("k3",))[0]
+    acc = rec["k3/acc_G"].copy()
+    acc[20, 2, 1] = np.nan
+    args = (rec["k3/R_err"], acc, rec["k3/gyr_G"], rec["k3/flags"], rec["t"])
+    batch = correct_sequence(m, *args, weighting=WeightingConfig(1.0))
+    sc = StreamingCorrector(m, WeightingConfig(1.0), rate=100.0)
+    frames = [sc.step(R, a, g, f) for R, a, g, f in zip(*args[:4])]
+    stream = np.stack([f.delta for f in frames])
+    np.testing.assert_array_equal(np.isnan(stream), np.isnan(batch.delta))
+    assert np.isnan(stream[20:]).all() and np.isfinite(stream[:20]).all()
