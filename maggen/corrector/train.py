@@ -155,9 +155,10 @@ def _set_lr(optim: torch.optim.Optimizer, lr: float) -> None:
 
 
 def _comparable(cfg: TrainConfig) -> dict:
-    """Train settings that must match to resume (the epoch count may grow)."""
+    """Train settings that must match to resume (the epoch count may grow — except with the cosine
+    schedule, whose learning rate at an epoch depends on the total)."""
     d = asdict(cfg)
-    for k in ("epochs", "device", "threads", "max_seconds"):
+    for k in ("device", "threads", "max_seconds") + (("epochs",) if cfg.schedule != "cosine" else ()):
         d.pop(k)
     return d
 

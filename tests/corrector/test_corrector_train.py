@@ -45,6 +45,11 @@ def test_resume_equals_uninterrupted(records, tmp_path):
     # a different configuration in the same folder is refused instead of silently mixed
     with pytest.raises(InputError):
         train(records, tmp_path / "split", TrainConfig(**{**two.__dict__, "lr": 1e-2}), SMALL)
+    # the cosine schedule's learning rate depends on the planned total: more epochs are refused
+    cos = TrainConfig(**{**CFG.__dict__, "schedule": "cosine"})
+    train(records, tmp_path / "cos", cos, SMALL)
+    with pytest.raises(InputError):
+        train(records, tmp_path / "cos", TrainConfig(**{**cos.__dict__, "epochs": 2}), SMALL)
 
 
 def test_run_folder_contents_and_reload(records, tmp_path):
