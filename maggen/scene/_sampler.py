@@ -3,7 +3,7 @@
 Why it is written as scalar Python over a buffered stream of uniforms: a scene is a few dozen
 placement tries of a dozen numbers each. One numpy call per random number (what the first
 version did) cost ~1 µs each, and numpy's small-array functions (norms, rotation helpers,
-distances) cost more than the arithmetic; Python floats over numbers drawn in blocks of 64 are
+distances) cost more than the arithmetic; Python floats over numbers drawn in blocks (of 4–64) are
 ~10× faster. Every random number of one stream is a uniform double from ``Generator.random``;
 directions are uniform on the sphere (``z = 2u − 1``, azimuth ``2πu``) and orientations uniform
 on SO(3) (Shoemake's three-uniform quaternion), the same distributions as normalised Gaussians.
