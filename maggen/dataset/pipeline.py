@@ -56,15 +56,15 @@ class MotionFailure(Exception):
 def _motion_checksum(motion) -> str:
     """xxh3-128 of a motion given as arrays (procedural, or passed in memory), tagged like the
     shards' checksums."""
-    import xxhash
+    from .shards import CHECKSUM_ALGO, checksum_hasher, checksum_string
 
-    h = xxhash.xxh3_128()
+    h = checksum_hasher(CHECKSUM_ALGO)
     for name in ("poses", "trans", "betas"):
         a = np.ascontiguousarray(np.asarray(getattr(motion, name), dtype=np.float64))
         h.update(name.encode())
         h.update(a.view(np.uint8).reshape(-1))
     h.update(str(float(motion.rate)).encode())
-    return f"xxh3-128:{h.hexdigest()}"
+    return checksum_string(CHECKSUM_ALGO, h)
 
 
 @functools.lru_cache(maxsize=8)
@@ -178,22 +178,15 @@ def _fuse_eskf_variants(variants, raw, mag_norm, neighbour_pos, R_gt, earth, cfg
 
 def _fuse_vqf(raw, mag_norm, neighbour_pos, R_gt, earth, cfg: GenerateConfig, source: str):
     """Variant ``vqf``: ``maggen.fusion.fuse`` with the VQF backend (its own rejection; the
-    detector is unused), in the frame of :func:`_filter_frame`. Returns ``(R (T, 6, 3, 3) world
-    frame, flags (T, 6))``."""
+    detector is unused), in the frame of :func:`_filter_frame`. Returns ``(R (T, 6, 3, 3) filter
+    frame, flags (T, 6), to_world (3, 3))``, turned to the world frame in the labels pass like the
+    ESKF variants."""
     from .. import fusion
 
     h, params, R0 = _filter_frame(earth, R_gt, cfg)
     res = fusion.fuse(raw.acc, raw.gyr, mag_norm, raw.t, neighbour_pos, params,
                       fusion.DetectorParams(k=1, eps=cfg.detector_eps), backend="vqf", R0=R0, source=source)
-    return _turn_up(h, np.asarray(res.R, dtype=np.float64)), np.asarray(res.flags, dtype=bool)
-
-
-def _turn_up(h: float, R: np.ndarray) -> np.ndarray:
-    """``rot_up(h) @ R`` for a stack of matrices ``R`` (..., 3, 3), as one (3, 3) × (3, 3N) product:
-    numpy's batched 3×3 matmul cost twice as much (~1 ms per sequence and variant)."""
-    n = R.size // 9
-    rows = R.reshape(n, 3, 3).transpose(1, 0, 2).reshape(3, 3 * n)
-    return np.ascontiguousarray((rot_up(h) @ rows).reshape(3, n, 3).transpose(1, 0, 2)).reshape(R.shape)
+    return np.asarray(res.R, dtype=np.float64), np.asarray(res.flags, dtype=bool), rot_up(h)
 
 
 # --- the job ------------------------------------------------------------------------------------
@@ -355,7 +348,7 @@ def run_job(job: Job, cfg: GenerateConfig, timer: StageTimer | None = None) -> t
                     # No detector in the naive synthesis: nothing is ever flagged as disturbed.
                     flags = np.ones((T, 6), dtype=bool)
                 else:  # vqf (the ESKF variants ran above)
-                    R_err, flags = _fuse_vqf(raw, mag_norm, neighbour_pos, R_gt, earth, cfg, job.seq_id)
+                    R_err, flags, rotation = _fuse_vqf(raw, mag_norm, neighbour_pos, R_gt, earth, cfg, job.seq_id)
         with timer("labels"):
             # no corrector inputs: a derived key (record.DERIVED_KEYS), computed on read
             for key, value in variant_record(R_err, flags, R_gt, acc, gyr, GRAVITY, rotation=rotation).items():

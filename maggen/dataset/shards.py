@@ -40,6 +40,7 @@ except ImportError:  # pragma: no cover - optional: "lz4" then unavailable
     _hdf5plugin = None
 
 from .. import __version__
+from .._json import json_default
 from ..constants import IMU_NAMES, JOINT_NAMES
 from ..errors import InputError, MaggenError
 from .record import BASE_KEYS, DERIVED_KEYS, SCHEMA_VERSION, VARIANT_KEYS, check_record, is_derived, variants_of
@@ -180,12 +181,6 @@ def record_checksum(record: Mapping[str, np.ndarray], algo: str = CHECKSUM_ALGO,
     return checksum_string(algo, h)
 
 
-def file_sha256(path: str | Path) -> str:
-    """sha256 of a file's bytes (bare hex digest: the input motion files' provenance hash, which
-    ``sha256sum`` reproduces)."""
-    return file_checksum(path, "sha256")
-
-
 def file_checksum(path: str | Path, algo: str = CHECKSUM_ALGO) -> str:
     """Checksum of a file's bytes, tagged like :func:`record_checksum`."""
     with open(path, "rb", buffering=0) as f:
@@ -259,7 +254,7 @@ def write_sequence(group: h5py.Group, record: Mapping[str, np.ndarray], attrs: M
     # the write
     group.attrs[LAYOUT_NAME] = json.dumps(layout, separators=(",", ":"))
     group.attrs[ATTRS_NAME] = json.dumps(dict(attrs), separators=(",", ":"), allow_nan=False,
-                                         default=_json_default)
+                                         default=json_default)
 
 
 class _Scratch:
@@ -295,14 +290,6 @@ def _thread_scratch() -> _Scratch:
     if s is None:
         s = _LOCAL.scratch = _Scratch()
     return s
-
-
-def _json_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"attribute value of type {type(o).__name__} is not JSON-serialisable")
 
 
 def _atomic_path(path: Path):
@@ -368,7 +355,7 @@ def write_part(path: str | Path, seq_id: str, record: Mapping[str, np.ndarray], 
         table.append([k, arr.dtype.str, list(arr.shape), offset])
         offset += -(-arr.nbytes // _PART_ALIGN) * _PART_ALIGN
     header = json.dumps({"version": 1, "id": seq_id, "split": split, "attrs": dict(attrs), "arrays": table},
-                        separators=(",", ":"), allow_nan=False, default=_json_default).encode()
+                        separators=(",", ":"), allow_nan=False, default=json_default).encode()
     lead = len(_PART_MAGIC) + 8 + len(header)
     pad0 = -lead % _PART_ALIGN
     buffers: list = [_PART_MAGIC, (len(header) + pad0).to_bytes(8, "little"), header, b" " * pad0]
@@ -603,17 +590,6 @@ def _locate(group: h5py.Group, keys: list[str]) -> dict:
         elif name in lg and isinstance(lg[name], h5py.Dataset):
             out[k] = (k, None, None, lg[name].shape[1:])
     return out
-
-
-def has_key(group: h5py.Group, key: str) -> bool:
-    """Whether a sequence group holds record key ``key`` (any schema): stored, or derived from
-    stored keys (``record.DERIVED_KEYS``)."""
-    lvl, _, name = key.rpartition("/")
-    if lvl and lvl not in group:
-        return False
-    if key in _locate(group, [key]):
-        return True
-    return is_derived(key) and all(has_key(group, f"{lvl}/{s}") for s in DERIVED_KEYS[name])
 
 
 def _derive(key: str, parts: Mapping[str, np.ndarray]) -> np.ndarray:

@@ -84,6 +84,17 @@ def notaknot_second_derivatives(y, h):
     return M
 
 
+@njit(cache=True, nogil=True, inline="always")
+def _segment(tk, h, n, hh):  # pragma: no cover - compiled
+    """The knot interval i of time ``tk`` and the cubic's weights on y[i], y[i+1], M[i], M[i+1]
+    (``hh`` = h²/6)."""
+    x = tk / h
+    i = min(max(int(np.floor(x)), 0), n - 2)
+    b = x - i
+    a = 1.0 - b
+    return i, a, b, hh * (a * a * a - a), hh * (b * b * b - b)
+
+
 @njit(cache=True, nogil=True)
 def eval_spline(y, M, h, t):
     """Evaluate the spline (knots ``y``, second derivatives ``M``, spacing ``h``) at times ``t``
@@ -92,11 +103,7 @@ def eval_spline(y, M, h, t):
     out = np.empty((t.shape[0], m))
     hh = h * h / 6.0
     for k in range(t.shape[0]):
-        x = t[k] / h
-        i = min(max(int(np.floor(x)), 0), n - 2)
-        u = x - i
-        a, b = 1.0 - u, u
-        ca, cb = hh * (a * a * a - a), hh * (b * b * b - b)
+        i, a, b, ca, cb = _segment(t[k], h, n, hh)
         for c in range(m):
             out[k, c] = a * y[i, c] + b * y[i + 1, c] + ca * M[i, c] + cb * M[i + 1, c]
     return out
@@ -165,11 +172,7 @@ def _eval_rotation_spline(y, M, h, t):
     W = np.empty((t.shape[0], J))
     hh = h * h / 6.0
     for k in range(t.shape[0]):
-        x_ = t[k] / h
-        i = min(max(int(np.floor(x_)), 0), n - 2)
-        u = x_ - i
-        a, b = 1.0 - u, u
-        ca, cb = hh * (a * a * a - a), hh * (b * b * b - b)
+        i, a, b, ca, cb = _segment(t[k], h, n, hh)
         for j in range(J):
             c = 4 * j
             w = a * y[i, c] + b * y[i + 1, c] + ca * M[i, c] + cb * M[i + 1, c]

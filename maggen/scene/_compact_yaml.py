@@ -13,6 +13,8 @@ import re
 import numba
 import numpy as np
 
+from .._json import json_default
+
 
 def _yaml_scalar(o) -> str:
     if isinstance(o, np.generic):
@@ -54,14 +56,6 @@ _DIGIT_E = re.compile(r"\d[eE]")
 _BARE_EXP = re.compile(r"(?<![\w.])(-?\d+)([eE][-+]?\d+)")
 
 
-def _np_default(o):
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"cannot serialise {type(o).__name__}")
-
-
 def _fix_exponents(text: str) -> str:
     # A float repr with an exponent always has "e-" or "e+"; ``in`` is a fast substring scan
     # (a regex scan of a floor grid's text cost ~0.2 ms), so the usual case costs nothing.
@@ -82,7 +76,7 @@ def dump_compact(d: dict) -> str:
     """
     try:
         return _fix_exponents("".join(
-            f"{json.dumps(str(k))}: {json.dumps(v, allow_nan=False, default=_np_default)}\n"
+            f"{json.dumps(str(k))}: {json.dumps(v, allow_nan=False, default=json_default)}\n"
             for k, v in d.items()))
     except ValueError:  # NaN / inf
         return _slow_yaml(d)
@@ -188,10 +182,10 @@ def dump_compact_scene(raw: dict, sources: tuple) -> str:
     """:func:`dump_compact` of a scene's mapping (``_io.scene_to_raw_dict``) whose ``sources``
     entry is written from the source objects, floor grids by :func:`fixed_point_json`."""
     try:
-        parts = [f"{json.dumps(str(k))}: {json.dumps(v, allow_nan=False, default=_np_default)}\n"
+        parts = [f"{json.dumps(str(k))}: {json.dumps(v, allow_nan=False, default=json_default)}\n"
                  for k, v in raw.items() if k != "sources"]
         src = [_dipole_array_json(s) if s.kind == "dipole_array"
-               else json.dumps(d, allow_nan=False, default=_np_default) for s, d in zip(sources, raw["sources"])]
+               else json.dumps(d, allow_nan=False, default=json_default) for s, d in zip(sources, raw["sources"])]
     except ValueError:  # NaN / inf
         return _slow_yaml(raw)
     parts.append('"sources": [' + ", ".join(src) + "]\n")

@@ -253,7 +253,7 @@ def test_validate_reads_schema_2_0_sha256_checksums(tmp_path, synth_cfg):
     """A 2.0 manifest names the shard's sha256 "sha256" and stores bare sha256 content checksums."""
     import json
 
-    from maggen.dataset.shards import file_sha256, read_sequence, record_checksum
+    from maggen.dataset.shards import file_checksum, read_sequence, record_checksum
 
     out = tmp_path / "old"
     generate(synth_cfg(out, procedural=2, scene_variants=1, scenes=("office",), split="train"))
@@ -266,7 +266,7 @@ def test_validate_reads_schema_2_0_sha256_checksums(tmp_path, synth_cfg):
                 a["checksum"] = m["sequences"][sid]["checksum"] = record_checksum(read_sequence(g), "sha256")
                 g.attrs["attrs"] = json.dumps(a)
         info.pop("checksum")
-        info["sha256"] = file_sha256(out / rel)
+        info["sha256"] = file_checksum(out / rel, "sha256")
         info["bytes"] = (out / rel).stat().st_size
     (out / "manifest.json").write_text(json.dumps(m))
     assert validate_dataset(out) == []

@@ -144,14 +144,6 @@ def test_real_loader_failures_are_reported_and_skipped(tmp_path):
     assert validate_dataset(tmp_path / "o") == []
 
 
-def test_turn_up_equals_the_matrix_product():
-    from maggen.dataset.pipeline import _turn_up
-    from maggen.rotations import rot_up
-
-    R = np.random.default_rng(3).standard_normal((37, 6, 3, 3))
-    np.testing.assert_allclose(_turn_up(-0.61, R), rot_up(-0.61) @ R, rtol=0, atol=1e-14)
-
-
 def test_vqf_variant_runs_in_the_world_frame(tmp_path):
     """The VQF backend runs in the magnetic-north frame and is turned back like the ESKF: in a clean
     field both track the true heading, with no declination offset in θ."""

@@ -10,8 +10,8 @@ import pytest
 import xxhash
 
 from maggen.dataset import Compression, check_record, record_checksum
-from maggen.dataset.shards import (checksum_algo, file_checksum, file_sha256, read_part, read_sequence,
-                                   seal_shard, sequence_attrs, write_part)
+from maggen.dataset.shards import (checksum_algo, file_checksum, read_part, read_sequence, seal_shard,
+                                   sequence_attrs, write_part)
 from maggen.dataset.synthetic import synthetic_record
 from maggen.errors import InputError
 from maggen.features import corrector_inputs
@@ -162,7 +162,7 @@ def test_seal_copies_sequences_unchanged(tmp_path, rec):
     assert ids == ["one", "two"]
     blob = (tmp_path / "s.h5").read_bytes()
     assert digest == "xxh3-128:" + xxhash.xxh3_128(blob).hexdigest() == file_checksum(tmp_path / "s.h5")
-    assert file_sha256(tmp_path / "s.h5") == hashlib.sha256(blob).hexdigest() == file_checksum(tmp_path / "s.h5", "sha256")
+    assert hashlib.sha256(blob).hexdigest() == file_checksum(tmp_path / "s.h5", "sha256")
     assert not list(tmp_path.glob(".*tmp*"))
     with h5py.File(tmp_path / "s.h5", "r") as f:
         assert f.attrs["split"] == "train" and f.attrs["n_sequences"] == 2
